@@ -1,0 +1,69 @@
+"""Typed option sets for the methods, checked before any solve."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from typing import Any, Literal, TypeVar
+
+OptionsT = TypeVar("OptionsT")
+
+
+def _check_value(method: str, name: str, value: Any, hint: Any, spec: dict) -> Any:
+    where = f"option {name!r} of method {method!r}"
+    if typing.get_origin(hint) is Literal:
+        allowed = typing.get_args(hint)
+        if value not in allowed:
+            raise ValueError(f"{where}: expected one of {list(allowed)}, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise TypeError(f"{where}: expected True or False, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError(f"{where}: expected an integer, got {value!r}")
+    elif hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"{where}: expected a real number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{where}: expected a finite number, got {value!r}")
+        value = float(value)
+    elif hint is str:
+        if not isinstance(value, str):
+            raise TypeError(f"{where}: expected a string, got {value!r}")
+        return value
+    else:
+        return value
+    low, high = spec.get("min"), spec.get("max")
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError(f"{where}: expected a value in [{low}, {high}], got {value!r}")
+    return value
+
+
+def parse_options(options_type: type[OptionsT], method: str, given: dict[str, Any]) -> OptionsT:
+    """Build ``options_type`` from keyword options, checking names, types and ranges.
+
+    Raises
+    ------
+    TypeError
+        For an unknown option or one of the wrong type; the message lists what is allowed.
+    ValueError
+        For a value out of its range or not among its choices.
+    """
+    fields = {f.name: f for f in dataclasses.fields(options_type)}
+    hints = typing.get_type_hints(options_type)
+    checked = {}
+    for name, value in given.items():
+        if name not in fields:
+            raise TypeError(
+                f"option {name!r}: unknown for method {method!r}; allowed: {sorted(fields)}"
+            )
+        checked[name] = _check_value(method, name, value, hints[name], dict(fields[name].metadata))
+    return options_type(**checked)
+
+
+def bounded(default: Any, low: float | None = None, high: float | None = None) -> Any:
+    """A dataclass field with a default and an allowed range ``[low, high]``."""
+    return dataclasses.field(default=default, metadata={"min": low, "max": high})

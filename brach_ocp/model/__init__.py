@@ -1,0 +1,6 @@
+"""The model: problem data, drag laws, and the equations every method is built from."""
+
+from brach_ocp.model.drag import DRAG_LAWS, DragLaw, custom_drag_law
+from brach_ocp.model.problem import Problem
+
+__all__ = ["DRAG_LAWS", "DragLaw", "Problem", "custom_drag_law"]

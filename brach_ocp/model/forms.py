@@ -1,0 +1,172 @@
+"""Scaled optimal-control formulations of the model, shared by every direct method.
+
+A form maps the model Functions of :mod:`brach_ocp.model.dynamics` onto dimensionless
+variables on ``τ ∈ [0, 1]``: lengths over ``L = x1 - x0``, speeds over ``V = sqrt(v0² + g L)``,
+times over ``L / V``. Every quantity then is of order one, which keeps Ipopt at a few
+iterations. The parameter vector is ``p = [x0, y0, x1, y1, v0, g, c]`` so that one built solver
+serves every problem of the same drag law.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.model.cycloid import solve_cycloid
+from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.dynamics import graph_ode, time_ode
+from brach_ocp.model.problem import Problem
+
+PARAMETER_NAMES = ("x0", "y0", "x1", "y1", "v0", "g", "c")
+#: Lower bound of the scaled speed ``v / V``: ``v`` stays strictly positive.
+MIN_SCALED_SPEED = 1e-4
+#: Largest slope ``|y'|`` the graph form may use; reaching it means a vertical tangent.
+MAX_SLOPE = 50.0
+#: Steepest initial slope taken from the cycloid guess.
+_GUESS_SLOPE = 20.0
+
+
+def _scales(p):
+    x0, _, x1, _, v0, g, _ = (p[k] for k in range(len(PARAMETER_NAMES)))
+    length = x1 - x0
+    return length, ca.sqrt(v0**2 + g * length)
+
+
+@dataclass(frozen=True)
+class Form:
+    """Base of the two formulations; see :class:`GraphForm` and :class:`TimeForm`."""
+
+    law: DragLaw
+    name = "form"
+    state_names: tuple[str, ...] = ()
+    control_name = "u"
+    free_time = False
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return len(self.state_names)
+
+    def dynamics(self) -> ca.Function:
+        """Scaled dynamics ``(X, U, T, p) -> (dX/dτ, running cost)``; cost ``J = t V / L``."""
+        states = ca.SX.sym("X", self.n_states)
+        control, duration = ca.SX.sym("U"), ca.SX.sym("T")
+        p = ca.SX.sym("p", len(PARAMETER_NAMES))
+        rate, running = self._scaled_rhs(states, control, duration, p)
+        return ca.Function(
+            f"{self.name}_{self.law.name}",
+            [states, control, duration, p],
+            [rate, running],
+            ["X", "U", "T", "p"],
+            ["dX", "dJ"],
+        )
+
+    def _scaled_rhs(self, states, control, duration, p):
+        raise NotImplementedError
+
+    @staticmethod
+    def time_scale(problem: Problem) -> float:
+        """``L / V``: the final time is ``J`` times this."""
+        return problem.length / problem.speed_scale
+
+
+@dataclass(frozen=True)
+class GraphForm(Form):
+    """The paper's graph form in ``x`` (section 3): states ``(y, v)``, control ``u = y'``."""
+
+    name = "graph"
+    state_names: tuple[str, ...] = ("y", "v")
+    control_name = "slope"
+
+    def _scaled_rhs(self, states, control, duration, p):
+        length, speed = _scales(p)
+        g, c = p[5], p[6]
+        dy_dx, dv_dx, dt_dx = graph_ode(self.law)(0, speed * states[1], control, c, g)
+        return ca.vertcat(dy_dx, dv_dx * length / speed), dt_dx * speed
+
+    def bounds(self, problem: Problem) -> dict[str, np.ndarray]:
+        """Scaled state and control bounds, with the fixed end values."""
+        speed, length = problem.speed_scale, problem.length
+        return {
+            "state_lower": np.array([-np.inf, MIN_SCALED_SPEED]),
+            "state_upper": np.array([(problem.energy_height - problem.y0) / length, np.inf]),
+            "initial": np.array([0.0, problem.v0 / speed]),
+            "final": np.array([(problem.y1 - problem.y0) / length, np.nan]),
+            "control": np.array([-MAX_SLOPE, MAX_SLOPE]),
+            "duration": np.array([1.0, 1.0]),
+        }
+
+    def guess(self, problem: Problem, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Scaled states, controls and duration at ``τ`` from the frictionless cycloid."""
+        sample = solve_cycloid(problem).sample(problem.x0 + problem.length * tau)
+        scaled_y = (sample["y"] - problem.y0) / problem.length
+        scaled_v = np.maximum(sample["v"] / problem.speed_scale, 0.05)
+        slope = np.clip(sample["slope"], -_GUESS_SLOPE, _GUESS_SLOPE)
+        return np.vstack([scaled_y, scaled_v]), slope[None, :], 1.0
+
+    def unscale(self, problem: Problem, tau, states, controls, duration) -> dict[str, np.ndarray]:
+        """Physical ``x, y, v, slope`` from scaled values at ``τ``."""
+        return {
+            "x": problem.x0 + problem.length * tau,
+            "y": problem.y0 + problem.length * states[0],
+            "v": problem.speed_scale * states[1],
+            "slope": controls[0],
+        }
+
+
+@dataclass(frozen=True)
+class TimeForm(Form):
+    """The time-domain form: states ``(x, y, v)``, control the path angle ``θ``, free ``T``."""
+
+    name = "time"
+    state_names: tuple[str, ...] = ("x", "y", "v")
+    control_name = "theta"
+    free_time = True
+
+    def _scaled_rhs(self, states, control, duration, p):
+        length, speed = _scales(p)
+        g, c = p[5], p[6]
+        dx_dt, dy_dt, dv_dt = time_ode(self.law)(0, 0, speed * states[2], control, c, g)
+        factor = duration / speed
+        rate = ca.vertcat(dx_dt * factor, dy_dt * factor, dv_dt * factor * length / speed)
+        return rate, 0 * duration
+
+    def bounds(self, problem: Problem) -> dict[str, np.ndarray]:
+        """Scaled state and control bounds, with the fixed end values."""
+        speed, length = problem.speed_scale, problem.length
+        top = (problem.energy_height - problem.y0) / length
+        return {
+            "state_lower": np.array([-np.inf, -np.inf, MIN_SCALED_SPEED]),
+            "state_upper": np.array([np.inf, top, np.inf]),
+            "initial": np.array([0.0, 0.0, problem.v0 / speed]),
+            "final": np.array([1.0, (problem.y1 - problem.y0) / length, np.nan]),
+            "control": np.array([-np.pi / 2, np.pi / 2]),
+            "duration": np.array([1e-6, 1e6]),
+        }
+
+    def guess(self, problem: Problem, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Scaled states, controls and duration at ``τ`` from the cycloid, uniform in ``φ``."""
+        cycloid = solve_cycloid(problem)
+        phi = cycloid.phi0 + tau * (cycloid.phi1 - cycloid.phi0)
+        speed, length = problem.speed_scale, problem.length
+        x = (cycloid.x_of(phi) - problem.x0) / length
+        y = (cycloid.e - cycloid.a * (1 - np.cos(phi)) - problem.y0) / length
+        v = np.maximum(2 * np.sqrt(cycloid.g * cycloid.a) * np.sin(phi / 2) / speed, 0.05)
+        theta = np.arctan2(-np.sin(phi), 1 - np.cos(phi))
+        return np.vstack([x, y, v]), theta[None, :], cycloid.final_time / self.time_scale(problem)
+
+    def unscale(self, problem: Problem, tau, states, controls, duration) -> dict[str, np.ndarray]:
+        """Physical ``x, y, v, slope, t, theta`` from scaled values at ``τ``."""
+        return {
+            "x": problem.x0 + problem.length * states[0],
+            "y": problem.y0 + problem.length * states[1],
+            "v": problem.speed_scale * states[2],
+            "slope": np.tan(controls[0]),
+            "theta": controls[0],
+            "t": duration * self.time_scale(problem) * tau,
+        }
+
+
+FORMS: dict[str, type[Form]] = {"graph": GraphForm, "time": TimeForm}

@@ -1,0 +1,131 @@
+"""The problem data: end points, initial speed, gravity and drag law (paper section 1 and 3)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from brach_ocp.model.drag import DRAG_LAWS, DragLaw, custom_drag_law
+
+PAPER_DATA = {"x0": 0.0, "y0": 3000.0, "x1": 2000.0, "y1": 3000.0, "v0": 200.0, "g": 9.81}
+
+
+def _finite_number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{name}: expected a real number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def resolve_drag(drag: Any) -> DragLaw:
+    """Turn a drag law name, a :class:`DragLaw` or a CasADi function ``r(v)`` into a DragLaw.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name; the message lists the known ones.
+    """
+    if isinstance(drag, DragLaw):
+        return drag
+    if isinstance(drag, str):
+        if drag not in DRAG_LAWS:
+            raise ValueError(f"drag: expected one of {sorted(DRAG_LAWS)}, got {drag!r}")
+        return DRAG_LAWS[drag]
+    if callable(drag):
+        return custom_drag_law(drag)
+    raise TypeError(f"drag: expected a law name, a DragLaw or a function r(v), got {drag!r}")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Minimum-time glide from ``P0 = (x0, y0)`` at speed ``v0`` to ``P1 = (x1, y1)``.
+
+    ``y`` is height (up). The final speed is free. Drag is the deceleration ``r(v; c)`` of
+    eq. (13), one of the laws (32)-(34) or a user law.
+
+    Parameters
+    ----------
+    x0, y0, x1, y1 : float
+        End points in m; ``x1 > x0``.
+    v0 : float
+        Initial speed in m/s, ``v0 >= 0``.
+    g : float
+        Gravity in m/s², ``g > 0``.
+    drag : str or DragLaw or callable
+        ``"none"``, ``"constant"``, ``"linear"``, ``"quadratic"``, or ``r(v)`` in CasADi.
+    c : float
+        Drag coefficient, ``c >= 0``.
+    """
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    v0: float
+    g: float = 9.81
+    drag: Any = "none"
+    c: float = 0.0
+    drag_law: DragLaw = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("x0", "y0", "x1", "y1", "v0", "g", "c"):
+            object.__setattr__(self, name, _finite_number(name, getattr(self, name)))
+        if self.x1 <= self.x0:
+            raise ValueError(f"x1: expected a value greater than x0 = {self.x0}, got {self.x1}")
+        if self.v0 < 0:
+            raise ValueError(f"v0: expected a speed >= 0, got {self.v0}")
+        if self.g <= 0:
+            raise ValueError(f"g: expected gravity > 0, got {self.g}")
+        if self.c < 0:
+            raise ValueError(f"c: expected a drag coefficient >= 0, got {self.c}")
+        object.__setattr__(self, "drag_law", resolve_drag(self.drag))
+        if not isinstance(self.drag, (str, DragLaw)):
+            object.__setattr__(self, "drag", self.drag_law)
+
+    @classmethod
+    def paper(cls, drag: Any = "none", c: float = 0.0, **overrides: float) -> Problem:
+        """The paper's data (section 5): (0, 3000) m to (2000, 3000) m, v0 = 200 m/s."""
+        return cls(**{**PAPER_DATA, **overrides}, drag=drag, c=c)
+
+    @classmethod
+    def benchmark(cls) -> Problem:
+        """The classic brachistochrone from (0, 10) at rest to (10, 5), g = 9.80665, no drag."""
+        return cls(x0=0.0, y0=10.0, x1=10.0, y1=5.0, v0=0.0, g=9.80665)
+
+    def with_(self, **changes: Any) -> Problem:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    @property
+    def energy_height(self) -> float:
+        """Energy height ``e = y0 + v0²/(2g)``, eq. (6): only ``y < e`` is reachable."""
+        return self.y0 + self.v0**2 / (2 * self.g)
+
+    @property
+    def length(self) -> float:
+        """Horizontal distance ``x1 - x0`` (the length scale)."""
+        return self.x1 - self.x0
+
+    @property
+    def speed_scale(self) -> float:
+        """A speed scale that is positive even for ``v0 = 0``: ``sqrt(v0² + g L)``."""
+        return math.sqrt(self.v0**2 + self.g * self.length)
+
+    @property
+    def drag_name(self) -> str:
+        """Name of the drag law."""
+        return self.drag_law.name
+
+    @property
+    def frictionless(self) -> bool:
+        """True when ``r ≡ 0`` (law ``"none"``, or a law that vanishes with ``c = 0``)."""
+        return self.drag_law.name == "none" or (
+            self.c == 0.0 and self.drag_law.name in ("linear", "quadratic", "constant")
+        )
+
+    @property
+    def parameters(self) -> list[float]:
+        """Numeric NLP parameter vector ``[x0, y0, x1, y1, v0, g, c]``."""
+        return [self.x0, self.y0, self.x1, self.y1, self.v0, self.g, self.c]

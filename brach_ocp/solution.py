@@ -1,0 +1,143 @@
+"""One result type for every method."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from brach_ocp.model.problem import Problem
+
+
+class Status(str, Enum):
+    """Why a solve ended. Only ``SOLVED`` is a success."""
+
+    SOLVED = "solved"
+    INFEASIBLE_ENERGY = "infeasible_energy"
+    INFEASIBLE_DRAG = "infeasible_drag"
+    SPEED_LIMIT = "speed_limit"
+    VERTICAL_TANGENT = "vertical_tangent"
+    SOLVER_FAILED = "solver_failed"
+    NOT_CONVERGED = "not_converged"
+    VERIFICATION_FAILED = "verification_failed"
+    UNSUPPORTED = "unsupported"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class Solution:
+    """The outcome of one solve, whatever the method.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem solved.
+    method : str
+        Name of the method that produced it.
+    status : Status
+        ``Status.SOLVED`` for a success; otherwise the reason of failure.
+    message : str
+        Human-readable account of the status.
+    final_time : float
+        Flight time ``t01`` (1) in s (``nan`` when nothing was computed).
+    x, y, v, t, slope : ndarray
+        The path sampled along ``x`` (increasing in the graph form): height, speed, time and
+        ``dy/dx``. Empty when nothing was computed.
+    lam : ndarray or None
+        The multiplier ``λ(x)`` of (20) on the same grid (costate ``p_v = -λ v``), where the
+        method provides it.
+    stats : dict
+        Solver statistics: ``iterations``, ``wall_time`` (s), solver return status, options.
+    extras : dict
+        Method-specific diagnostics (residuals, first-integral drift, error estimates).
+    """
+
+    problem: Problem
+    method: str
+    status: Status
+    message: str = ""
+    final_time: float = float("nan")
+    x: np.ndarray = field(default_factory=lambda: np.empty(0))
+    y: np.ndarray = field(default_factory=lambda: np.empty(0))
+    v: np.ndarray = field(default_factory=lambda: np.empty(0))
+    t: np.ndarray = field(default_factory=lambda: np.empty(0))
+    slope: np.ndarray = field(default_factory=lambda: np.empty(0))
+    lam: np.ndarray | None = None
+    stats: dict[str, Any] = field(default_factory=dict)
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """True only for a solved (and verified) case."""
+        return self.status is Status.SOLVED
+
+    @property
+    def iterations(self) -> int:
+        """Solver iterations (0 for closed forms)."""
+        return int(self.stats.get("iterations", 0))
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time of the solve in s."""
+        return float(self.stats.get("wall_time", float("nan")))
+
+    @property
+    def final_speed(self) -> float:
+        """Speed at ``P1`` in m/s."""
+        return float(self.v[-1]) if self.v.size else float("nan")
+
+    @property
+    def lowest_point(self) -> tuple[float, float]:
+        """Lowest point ``(x, y)`` of the path (from the dense samples, parabola-refined)."""
+        if not self.y.size:
+            return float("nan"), float("nan")
+        return lowest_point(self.x, self.y)
+
+    @property
+    def costate_v(self) -> np.ndarray | None:
+        """Costate ``p_v = -λ v`` of the speed (model.md)."""
+        return None if self.lam is None else -self.lam * self.v
+
+    def summary(self) -> dict[str, Any]:
+        """A flat record: status, times, lowest point, final speed, iterations."""
+        low_x, low_y = self.lowest_point
+        return {
+            "method": self.method,
+            "drag": self.problem.drag_name,
+            "c": self.problem.c,
+            "status": str(self.status),
+            "success": self.success,
+            "final_time": self.final_time,
+            "lowest_x": low_x,
+            "lowest_y": low_y,
+            "final_speed": self.final_speed,
+            "iterations": self.iterations,
+            "wall_time": self.wall_time,
+        }
+
+    def __repr__(self) -> str:
+        return (
+            f"Solution(method={self.method!r}, status={str(self.status)!r}, "
+            f"final_time={self.final_time!r}, message={self.message!r})"
+        )
+
+
+def lowest_point(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Lowest sample of ``y(x)``, refined by the parabola through it and its neighbours."""
+    k = int(np.argmin(y))
+    if 0 < k < len(y) - 1:
+        xs, ys = x[k - 1 : k + 2], y[k - 1 : k + 2]
+        a, b, c = np.polyfit(xs - xs[1], ys, 2)
+        if a > 0:
+            shift = float(np.clip(-b / (2 * a), xs[0] - xs[1], xs[2] - xs[1]))
+            return float(xs[1] + shift), float(np.polyval([a, b, c], shift))
+    return float(x[k]), float(y[k])
+
+
+def failure(problem: Problem, method: str, status: Status, message: str, **stats: Any) -> Solution:
+    """A solution that carries only a failure status and its reason."""
+    return Solution(problem=problem, method=method, status=status, message=message, stats=stats)
