@@ -13,5 +13,12 @@ __version__ = "0.1.0"
 METHODS = methods.METHODS
 
 __all__ = [
-    "DRAG_LAWS", "METHODS", "DragLaw", "Problem", "Solution", "Status", "custom_drag_law", "solve",
+    "DRAG_LAWS",
+    "METHODS",
+    "DragLaw",
+    "Problem",
+    "Solution",
+    "Status",
+    "custom_drag_law",
+    "solve",
 ]

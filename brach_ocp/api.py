@@ -13,7 +13,10 @@ from brach_ocp.solution import Solution, failure
 
 
 def solve(
-    problem: Problem, method: str = "collocation", initial_guess: Solution | None = None, **options: Any
+    problem: Problem,
+    method: str = "collocation",
+    initial_guess: Solution | None = None,
+    **options: Any,
 ) -> Solution:
     """Solve ``problem`` by ``method``.
 

@@ -33,11 +33,15 @@ class Analytic:
     name = "analytic"
     Options = AnalyticOptions
 
-    def solve(self, problem: Problem, options: AnalyticOptions, initial_guess: Solution | None) -> Solution:
+    def solve(
+        self, problem: Problem, options: AnalyticOptions, initial_guess: Solution | None
+    ) -> Solution:
         """Solve the three cycloid equations and sample the arc along ``x``."""
         if not problem.frictionless:
             return failure(
-                problem, self.name, Status.UNSUPPORTED,
+                problem,
+                self.name,
+                Status.UNSUPPORTED,
                 f"method 'analytic' solves only the frictionless case; got drag "
                 f"{problem.drag_name!r} with c = {problem.c:g}",
             )
@@ -45,9 +49,14 @@ class Analytic:
         x = np.linspace(problem.x0, problem.x1, options.samples)
         sample = cycloid.sample(x)
         return Solution(
-            problem=problem, method=self.name, status=Status.SOLVED,
-            message=f"cycloid a = {cycloid.a:.12g} m, phi in [{cycloid.phi0:.12g}, {cycloid.phi1:.12g}]",
-            final_time=cycloid.final_time, x=x, **sample,
+            problem=problem,
+            method=self.name,
+            status=Status.SOLVED,
+            message=f"cycloid a = {cycloid.a:.12g} m, phi from {cycloid.phi0:.12g} to "
+            f"{cycloid.phi1:.12g}",
+            final_time=cycloid.final_time,
+            x=x,
+            **sample,
             stats={"iterations": 0},
             extras={"cycloid": cycloid},
         )

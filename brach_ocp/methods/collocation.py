@@ -20,7 +20,7 @@ from brach_ocp.methods.options import bounded
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.forms import FORMS, PARAMETER_NAMES, Form
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution
+from brach_ocp.solution import Solution, Status, failure
 
 
 @dataclass(frozen=True)
@@ -132,12 +132,16 @@ class CollocationTranscription(DirectTranscription):
         fixed = ~np.isnan(b["final"])
         node_low[fixed, -1] = node_high[fixed, -1] = b["final"][fixed]
         blocks_low = {
-            "nodes": node_low, "inner": b["state_lower"][:, None],
-            "controls": b["control"][0], "duration": b["duration"][0],
+            "nodes": node_low,
+            "inner": b["state_lower"][:, None],
+            "controls": b["control"][0],
+            "duration": b["duration"][0],
         }
         blocks_high = {
-            "nodes": node_high, "inner": b["state_upper"][:, None],
-            "controls": b["control"][1], "duration": b["duration"][1],
+            "nodes": node_high,
+            "inner": b["state_upper"][:, None],
+            "controls": b["control"][1],
+            "duration": b["duration"][1],
         }
         return self.variables.pack(blocks_low), self.variables.pack(blocks_high)
 
@@ -151,10 +155,15 @@ class CollocationTranscription(DirectTranscription):
 
     def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
         """Solve for ``problem``, warm-started from ``warm`` when it came from this grid."""
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
         lower, upper = self.bounds(problem)
         nlp_start = warm.extras.get("nlp") if warm is not None else None
         if nlp_start is not None and nlp_start["key"] == self.key:
-            result = self.run(problem, lower, upper, nlp_start["w"], (nlp_start["lam_w"], nlp_start["lam_g"]))
+            result = self.run(
+                problem, lower, upper, nlp_start["w"], (nlp_start["lam_w"], nlp_start["lam_g"])
+            )
         else:
             result = self.run(problem, lower, upper, self.initial_guess(problem))
         return self._solution(problem, method, result)
@@ -166,19 +175,31 @@ class CollocationTranscription(DirectTranscription):
 
     def _solution(self, problem: Problem, method: str, result) -> Solution:
         blocks = self.variables.unpack(result.w)
-        status, message = check_direct_result(
-            self.form, result, np.concatenate([blocks["nodes"][-1], blocks["inner"][-1]]),
-            blocks["controls"],
-        )
+        free_speeds = np.concatenate([blocks["nodes"][-1, 1:], blocks["inner"][-1]])
+        status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
         samples = self._samples(problem, blocks)
         samples["lam"] = self._multiplier(problem, result, samples["v"])
         return Solution(
-            problem=problem, method=method, status=status, message=message,
+            problem=problem,
+            method=method,
+            status=status,
+            message=message,
             final_time=result.cost * self.form.time_scale(problem),
-            stats={**result.stats, "form": self.form.name, "intervals": self.options.intervals,
-                   "degree": self.options.degree, "points": self.options.points},
-            extras={"nlp": {"key": self.key, "w": result.w, "lam_w": result.lam_w,
-                            "lam_g": result.lam_g}},
+            stats={
+                **result.stats,
+                "form": self.form.name,
+                "intervals": self.options.intervals,
+                "degree": self.options.degree,
+                "points": self.options.points,
+            },
+            extras={
+                "nlp": {
+                    "key": self.key,
+                    "w": result.w,
+                    "lam_w": result.lam_w,
+                    "lam_g": result.lam_g,
+                }
+            },
             **samples,
         )
 
@@ -206,7 +227,9 @@ class CollocationTranscription(DirectTranscription):
         all_controls = np.concatenate([node_controls, blocks["controls"].ravel()])
         order = self._grid_order()
         duration = float(blocks["duration"][0, 0])
-        physical = self.form.unscale(problem, tau[order], states[:, order], all_controls[None, order], duration)
+        physical = self.form.unscale(
+            problem, tau[order], states[:, order], all_controls[None, order], duration
+        )
         if "t" not in physical:
             physical["t"] = self._graph_time(problem, blocks)[order]
         physical.pop("theta", None)
@@ -238,11 +261,14 @@ class CollocationTranscription(DirectTranscription):
         inner = duals["collocation"][speed_row].reshape(n, d) / (self.h * self.scheme.weights)
         costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order()]
         scale = self.form.time_scale(problem) / problem.speed_scale
-        return -(costate * scale) / speeds
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
 
 
 @lru_cache(maxsize=64)
-def collocation_transcription(law: DragLaw, options: CollocationOptions) -> CollocationTranscription:
+def collocation_transcription(
+    law: DragLaw, options: CollocationOptions
+) -> CollocationTranscription:
     """The transcription for ``law`` and ``options``, built once and reused."""
     return CollocationTranscription(FORMS[options.form](law), options)
 
@@ -254,6 +280,10 @@ class Collocation:
     name = "collocation"
     Options = CollocationOptions
 
-    def solve(self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None) -> Solution:
+    def solve(
+        self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None
+    ) -> Solution:
         """Build (or reuse) the transcription and solve ``problem``."""
-        return collocation_transcription(problem.drag_law, options).solve(problem, self.name, initial_guess)
+        return collocation_transcription(problem.drag_law, options).solve(
+            problem, self.name, initial_guess
+        )

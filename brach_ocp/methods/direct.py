@@ -63,14 +63,21 @@ class DirectTranscription:
         nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
         self._nlp = nlp
         self._solvers = {
-            warm: ca.nlpsol(f"{self.form.name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm))
+            warm: ca.nlpsol(
+                f"{self.form.name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm)
+            )
             for warm in (False, True)
         }
 
     def run(self, problem: Problem, lower, upper, guess, duals=None) -> NlpResult:
         """Solve the NLP for ``problem`` from ``guess`` (and ``duals = (lam_w, lam_g)``)."""
         arguments = {
-            "x0": guess, "p": problem.parameters, "lbx": lower, "ubx": upper, "lbg": 0, "ubg": 0,
+            "x0": guess,
+            "p": problem.parameters,
+            "lbx": lower,
+            "ubx": upper,
+            "lbg": 0,
+            "ubg": 0,
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
@@ -94,7 +101,9 @@ class DirectTranscription:
         )
 
 
-def check_direct_result(form: Form, result: NlpResult, speeds: np.ndarray, controls) -> tuple[Status, str]:
+def check_direct_result(
+    form: Form, result: NlpResult, speeds: np.ndarray, controls
+) -> tuple[Status, str]:
     """Status of a direct solve: Ipopt's verdict, then the speed and slope bounds.
 
     A solve that leans on the speed floor (``v -> 0``) or, in the graph form, on the slope

@@ -7,7 +7,7 @@ import numpy as np
 
 
 class Layout:
-    """Blocks of symbols or expressions stacked into one vector, each kept as a ``rows × cols`` matrix."""
+    """Blocks of symbols or expressions stacked in one vector, each a ``rows × cols`` matrix."""
 
     def __init__(self) -> None:
         self._blocks: dict[str, tuple[int, int, int]] = {}

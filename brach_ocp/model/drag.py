@@ -99,7 +99,7 @@ def custom_drag_law(function: Callable, name: str = "custom") -> DragLaw:
     except TypeError:
         try:
             function(v)
-        except Exception as error:  # noqa: BLE001 - reported as a clear input error
+        except Exception as error:
             raise TypeError(
                 f"drag: expected a function r(v) or r(v, c) of CasADi symbols, got {function!r} "
                 f"which failed with: {error}"

@@ -13,7 +13,7 @@ Every method builds on these Functions:
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 
@@ -36,7 +36,7 @@ def time_integrand(slope, v):
     return ca.sqrt(1 + slope**2) / v
 
 
-@lru_cache(maxsize=None)
+@cache
 def graph_ode(law: DragLaw) -> ca.Function:
     """Graph form in ``x``: ``(y, v, u, c, g) -> (y', v', dt/dx)``.
 
@@ -55,7 +55,7 @@ def graph_ode(law: DragLaw) -> ca.Function:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def time_ode(law: DragLaw) -> ca.Function:
     """Time form: ``(x, y, v, θ, c, g) -> (ẋ, ẏ, v̇)`` with ``θ`` the path angle."""
     x, y, v, theta, c, g = (ca.SX.sym(n) for n in ("x", "y", "v", "theta", "c", "g"))
@@ -81,7 +81,7 @@ def _augmented_integrand(law: DragLaw) -> dict[str, ca.SX]:
     return sym
 
 
-@lru_cache(maxsize=None)
+@cache
 def euler_lagrange(law: DragLaw) -> ca.Function:
     """System (24): ``(z, c, g) -> (z', dt/dx)`` with ``z = (y, y', v, λ)``.
 
@@ -107,7 +107,7 @@ def euler_lagrange(law: DragLaw) -> ca.Function:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def first_integrals(law: DragLaw) -> ca.Function:
     """First integrals along an extremal: ``(z, c, g) -> (C, H)`` (model.md, section 3).
 

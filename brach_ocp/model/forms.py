@@ -66,6 +66,10 @@ class Form:
     def _scaled_rhs(self, states, control, duration, p):
         raise NotImplementedError
 
+    def unsupported(self, problem: Problem) -> str:
+        """Why this form cannot represent ``problem`` (empty if it can)."""
+        return ""
+
     @staticmethod
     def time_scale(problem: Problem) -> float:
         """``L / V``: the final time is ``J`` times this."""
@@ -85,6 +89,15 @@ class GraphForm(Form):
         g, c = p[5], p[6]
         dy_dx, dv_dx, dt_dx = graph_ode(self.law)(0, speed * states[1], control, c, g)
         return ca.vertcat(dy_dx, dv_dx * length / speed), dt_dx * speed
+
+    def unsupported(self, problem: Problem) -> str:
+        """The graph form divides by ``v``: a start from rest needs ``form='time'``."""
+        if problem.v0 <= MIN_SCALED_SPEED * problem.speed_scale:
+            return (
+                f"form 'graph': v0 = {problem.v0:g} m/s starts from rest with a vertical "
+                "tangent, which y(x) cannot represent; use form='time'"
+            )
+        return ""
 
     def bounds(self, problem: Problem) -> dict[str, np.ndarray]:
         """Scaled state and control bounds, with the fixed end values."""

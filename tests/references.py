@@ -1,0 +1,25 @@
+"""Reference values, each stated once (model.md and the issues)."""
+
+from brach_ocp import Problem
+
+#: model.md: the cycloid for the paper's data with g = 9.81.
+PAPER_CYCLOID_TIME = 9.904518358013698
+PAPER_CYCLOID_RADIUS = 1078.405
+PAPER_CYCLOID_LOWEST_Y = 2881.925387
+
+#: Issue 2: classic benchmark (0, 10) -> (10, 5), v0 = 0, g = 9.80665 (the cycloid).
+BENCHMARK_TIME = 1.8016031
+
+#: configs/paper.yaml coefficients: initial drag deceleration r(v0) of 1, 2 and 5 m/s².
+PAPER_COEFFICIENTS = {
+    "constant": (1.0, 2.0, 5.0),
+    "linear": (0.005, 0.01, 0.025),
+    "quadratic": (2.5e-5, 5e-5, 1.25e-4),
+}
+
+PAPER_CASES = [(law, c) for law, cs in PAPER_COEFFICIENTS.items() for c in cs]
+
+
+def paper_problem(law: str = "none", c: float = 0.0) -> Problem:
+    """The paper's data with a drag law."""
+    return Problem.paper(drag=law, c=c)

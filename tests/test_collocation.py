@@ -1,0 +1,111 @@
+"""Direct collocation against the cycloid, between its two forms, and its order of convergence."""
+
+import numpy as np
+import pytest
+from references import BENCHMARK_TIME, PAPER_CASES, paper_problem
+
+import brach_ocp as bo
+from brach_ocp.model.cycloid import solve_cycloid
+
+CYCLOID_TIME_TOL = 1e-9  # issue 2: collocation on the default grid, relative
+PATH_TOL = 1e-3  # m: issue 2, the path within 1 mm
+BENCHMARK_TOL = 1e-7  # issue 2: relative, against the 8-digit value
+FORMS_AGREE_TOL = 1e-8  # issue 2: graph form against time form, relative
+COSTATE_TOL = 1e-5  # λ from the defect multipliers against the exact cycloid λ, max-norm
+ORDER_TOL = 0.3  # observed against theoretical order of the final-time error
+WARM_ITERATIONS = 3  # a warm start from the solution itself converges at once
+
+
+def test_cycloid_time_and_path_on_default_grid():
+    problem = paper_problem()
+    solution = bo.solve(problem, "collocation")
+    exact = solve_cycloid(problem)
+    assert solution.success, solution.message
+    assert solution.final_time == pytest.approx(exact.final_time, rel=CYCLOID_TIME_TOL)
+    assert np.max(np.abs(solution.y - exact.sample(solution.x)["y"])) < PATH_TOL
+    assert solution.t[-1] == pytest.approx(exact.final_time, rel=CYCLOID_TIME_TOL)
+
+
+@pytest.mark.parametrize("points", ["legendre", "radau"])
+def test_costate_estimate_is_the_exact_multiplier(points):
+    problem = paper_problem()
+    solution = bo.solve(problem, "collocation", points=points)
+    exact = solve_cycloid(problem).sample(solution.x)["lam"]
+    assert np.max(np.abs(solution.lam - exact)) < COSTATE_TOL * np.max(np.abs(exact))
+
+
+def test_classic_benchmark_in_time_form():
+    solution = bo.solve(bo.Problem.benchmark(), "collocation", form="time")
+    assert solution.success, solution.message
+    assert solution.final_time == pytest.approx(BENCHMARK_TIME, rel=BENCHMARK_TOL)
+    assert solution.v[0] == 0.0 and np.all(solution.v[1:] > 0)
+
+
+def test_graph_form_refuses_a_start_from_rest():
+    solution = bo.solve(bo.Problem.benchmark(), "collocation", form="graph")
+    assert solution.status is bo.Status.UNSUPPORTED
+    assert "form='time'" in solution.message
+
+
+@pytest.mark.parametrize(("law", "c"), PAPER_CASES)
+def test_graph_and_time_forms_agree(law, c):
+    problem = paper_problem(law, c)
+    graph = bo.solve(problem, "collocation", form="graph")
+    time = bo.solve(problem, "collocation", form="time")
+    assert graph.success and time.success, (graph.message, time.message)
+    assert graph.final_time == pytest.approx(time.final_time, rel=FORMS_AGREE_TOL)
+
+
+def observed_orders(problem, reference, grids, **options):
+    errors = [
+        abs(bo.solve(problem, "collocation", intervals=n, **options).final_time - reference)
+        for n in grids
+    ]
+    return np.diff(np.log(errors)) / np.diff(np.log(1.0 / np.asarray(grids)))
+
+
+@pytest.mark.parametrize(
+    ("points", "degree", "order", "grids"),
+    [
+        ("legendre", 1, 2, (4, 8, 16)),
+        ("legendre", 2, 4, (4, 8, 16)),
+        ("legendre", 3, 6, (2, 4, 8)),
+        ("radau", 2, 3, (4, 8, 16)),
+        ("radau", 3, 5, (2, 4, 8)),
+    ],
+)
+def test_convergence_order_against_the_cycloid(points, degree, order, grids):
+    problem = paper_problem()
+    orders = observed_orders(
+        problem, solve_cycloid(problem).final_time, grids, points=points, degree=degree
+    )
+    assert orders[-1] == pytest.approx(order, abs=ORDER_TOL)
+
+
+@pytest.mark.parametrize(("degree", "order"), [(1, 2), (2, 4)])
+def test_convergence_order_with_drag_against_a_fine_grid(degree, order):
+    problem = paper_problem("quadratic", 1.25e-4)
+    reference = bo.solve(problem, "collocation", intervals=200, degree=4).final_time
+    orders = observed_orders(problem, reference, (4, 8, 16), degree=degree)
+    assert orders[-1] == pytest.approx(order, abs=ORDER_TOL)
+
+
+def test_warm_start_reuses_primal_and_dual_values():
+    problem = paper_problem("linear", 0.01)
+    cold = bo.solve(problem, "collocation")
+    warm = bo.solve(problem, "collocation", initial_guess=cold)
+    assert warm.stats["warm_start"] and warm.iterations <= WARM_ITERATIONS
+    assert warm.final_time == pytest.approx(cold.final_time, rel=CYCLOID_TIME_TOL)
+
+
+@pytest.mark.parametrize(
+    ("problem", "status"),
+    [
+        (paper_problem("constant", 10.5), bo.Status.INFEASIBLE_DRAG),
+        (paper_problem().with_(y1=6000.0), bo.Status.INFEASIBLE_ENERGY),
+    ],
+)
+def test_energy_infeasible_cases_fail_before_solving(problem, status):
+    solution = bo.solve(problem, "collocation")
+    assert not solution.success and solution.status is status
+    assert solution.iterations == 0

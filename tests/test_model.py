@@ -1,0 +1,107 @@
+"""The model equations: system (24) by AD, the first integrals, the cycloid, the energy bound."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from references import (
+    PAPER_CYCLOID_LOWEST_Y,
+    PAPER_CYCLOID_RADIUS,
+    PAPER_CYCLOID_TIME,
+    paper_problem,
+)
+
+import brach_ocp as bo
+from brach_ocp.model.cycloid import solve_cycloid
+from brach_ocp.model.dynamics import euler_lagrange, first_integrals, graph_ode
+from brach_ocp.model.feasibility import energy_precheck
+
+ROUND_OFF = 1e-12  # relative agreement of two evaluations of the same formula
+CYCLOID_TIME_TOL = 1e-13  # closed form against model.md's 16 digits
+RADIUS_TOL = 1e-3  # m: model.md quotes a to 3 decimals
+LOWEST_TOL = 1e-6  # m: model.md quotes the trough to 6 decimals
+FIRST_INTEGRAL_TOL = 1e-10  # relative: C and H on the exact cycloid
+G = 9.81
+
+
+def system_24_by_hand(z, r, dr):
+    """System (24) as printed in model.md, the reference for the AD derivation."""
+    _y, slope, v, lam = z
+    return np.array(
+        [
+            slope,
+            G * (1 - dr * v**2 * lam) * (1 + slope**2) / (v**2 * (1 + r * v * lam)),
+            -(G * slope + r * np.sqrt(1 + slope**2)) / v,
+            np.sqrt(1 + slope**2) * (dr * v**2 * lam - 1) / v**3,
+        ]
+    )
+
+
+@pytest.mark.parametrize(("law", "c"), [("constant", 2.0), ("linear", 0.01), ("quadratic", 5e-5)])
+def test_euler_lagrange_by_ad_matches_system_24(law, c):
+    drag = bo.DRAG_LAWS[law]
+    rng = np.random.default_rng(7)
+    for z in rng.uniform([2800, -1, 50, -1e-4], [3000, 1, 250, 1e-4], size=(5, 4)):
+        r, dr = float(drag(z[2], c)), float(drag.derivative(z[2], c))
+        derived = np.array(euler_lagrange(drag)(z, c, G)[0]).ravel()
+        np.testing.assert_allclose(derived, system_24_by_hand(z, r, dr), rtol=ROUND_OFF)
+
+
+def test_derivative_of_user_law_is_automatic():
+    law = bo.custom_drag_law(lambda v: 1e-3 * v + 2e-5 * v**2)
+    assert float(law.derivative(100.0, 0.0)) == pytest.approx(1e-3 + 4e-5 * 100, rel=ROUND_OFF)
+
+
+def test_graph_ode_is_constraint_12():
+    drag = bo.DRAG_LAWS["quadratic"]
+    y, v, u, c = 2950.0, 180.0, 0.3, 5e-5
+    _, dv, dt = (float(value) for value in graph_ode(drag)(y, v, u, c, G))
+    s = np.hypot(1, u)
+    assert v * dv + G * u + c * v**2 * s == pytest.approx(0, abs=ROUND_OFF)
+    assert dt == pytest.approx(s / v, rel=ROUND_OFF)
+
+
+def test_paper_cycloid_matches_model_md():
+    cycloid = solve_cycloid(paper_problem())
+    assert cycloid.final_time == pytest.approx(PAPER_CYCLOID_TIME, rel=CYCLOID_TIME_TOL)
+    assert cycloid.a == pytest.approx(PAPER_CYCLOID_RADIUS, abs=RADIUS_TOL)
+    assert bo.solve(paper_problem(), "analytic").lowest_point[1] == pytest.approx(
+        PAPER_CYCLOID_LOWEST_Y, abs=LOWEST_TOL
+    )
+
+
+@pytest.mark.parametrize(
+    ("y1", "x1", "v0"), [(3000, 2000, 200), (2000, 500, 50), (3500, 3000, 150), (4900, 100, 300)]
+)
+def test_cycloid_meets_both_end_points_and_energy(y1, x1, v0):
+    problem = bo.Problem(x0=0, y0=3000, x1=x1, y1=y1, v0=v0)
+    cycloid = solve_cycloid(problem)
+    end = cycloid.sample(np.array([problem.x0, problem.x1]))
+    np.testing.assert_allclose(end["y"], [problem.y0, problem.y1], atol=1e-9 * problem.y0)
+    speed = np.sqrt(problem.v0**2 + 2 * problem.g * (problem.y0 - end["y"]))
+    np.testing.assert_allclose(end["v"], speed, rtol=1e-9)
+
+
+def test_first_integrals_constant_on_the_cycloid():
+    problem = paper_problem()
+    sample = solve_cycloid(problem).sample(np.linspace(problem.x0, problem.x1, 50))
+    z = np.vstack([sample["y"], sample["slope"], sample["v"], sample["lam"]])
+    values = np.array(first_integrals(bo.DRAG_LAWS["none"]).map(50)(z, 0.0, G))
+    spread = np.ptp(values, axis=1) / np.max(np.abs(values), axis=1)
+    assert np.all(spread < FIRST_INTEGRAL_TOL)
+
+
+def test_constant_drag_energy_limit_by_hand():
+    # Paper data: v0²/2 = 20000 m²/s², y1 = y0, chord 2000 m: the limit is c = 10 m/s².
+    assert energy_precheck(paper_problem("constant", 9.99)) is None
+    status, reason = energy_precheck(paper_problem("constant", 10.0))
+    assert status is bo.Status.INFEASIBLE_DRAG and "10" in reason
+
+
+def test_energy_height_pre_check():
+    status, _ = energy_precheck(paper_problem().with_(y1=paper_problem().energy_height))
+    assert status is bo.Status.INFEASIBLE_ENERGY
+
+
+def test_casadi_symbols_accepted_by_user_law():
+    law = bo.custom_drag_law(lambda v, c: c * ca.sqrt(v))
+    assert float(law(4.0, 3.0)) == pytest.approx(6.0, rel=ROUND_OFF)
