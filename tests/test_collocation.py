@@ -14,6 +14,7 @@ FORMS_AGREE_TOL = 1e-8  # issue 2: graph form against time form, relative
 COSTATE_TOL = 1e-5  # λ from the defect multipliers against the exact cycloid λ, max-norm
 ORDER_TOL = 0.3  # observed against theoretical order of the final-time error
 WARM_ITERATIONS = 3  # a warm start from the solution itself converges at once
+FIXED_GRID = {"form": "graph", "accuracy": 0.0}  # no automatic refinement or change of form
 
 
 def test_cycloid_time_and_path_on_default_grid():
@@ -58,7 +59,10 @@ def test_graph_and_time_forms_agree(law, c):
 
 def observed_orders(problem, reference, grids, **options):
     errors = [
-        abs(bo.solve(problem, "collocation", intervals=n, **options).final_time - reference)
+        abs(
+            bo.solve(problem, "collocation", intervals=n, **FIXED_GRID, **options).final_time
+            - reference
+        )
         for n in grids
     ]
     return np.diff(np.log(errors)) / np.diff(np.log(1.0 / np.asarray(grids)))
@@ -85,7 +89,7 @@ def test_convergence_order_against_the_cycloid(points, degree, order, grids):
 @pytest.mark.parametrize(("degree", "order"), [(1, 2), (2, 4)])
 def test_convergence_order_with_drag_against_a_fine_grid(degree, order):
     problem = paper_problem("quadratic", 1.25e-4)
-    reference = bo.solve(problem, "collocation", intervals=200, degree=4).final_time
+    reference = bo.solve(problem, "collocation", intervals=200, degree=4, **FIXED_GRID).final_time
     orders = observed_orders(problem, reference, (4, 8, 16), degree=degree)
     assert orders[-1] == pytest.approx(order, abs=ORDER_TOL)
 

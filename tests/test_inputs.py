@@ -43,7 +43,7 @@ def test_unknown_method():
         ({"intervals": True}, TypeError, r"expected an integer, got True"),
         ({"degree": 12}, ValueError, r"option 'degree' .*expected a value in \[1, 9\], got 12"),
         ({"points": "gauss"}, ValueError, r"expected one of \['legendre', 'radau'\], got 'gauss'"),
-        ({"form": 1}, ValueError, r"option 'form' .*expected one of \['graph', 'time'\]"),
+        ({"form": 1}, ValueError, r"option 'form' .*expected one of \['auto', 'graph', 'time'\]"),
         ({"tol": math.nan}, ValueError, r"option 'tol' .*expected a finite number, got nan"),
     ],
 )

@@ -99,7 +99,7 @@ def _branch_phis(a: np.ndarray, drop0: float, drop1: float, branch: tuple[bool, 
 
 def _span_error(a, drop0, drop1, branch, length):
     phi0, phi1 = _branch_phis(a, drop0, drop1, branch)
-    valid = phi1 > phi0
+    valid = phi1 >= phi0
     return np.where(valid, a * (_rolled(phi1) - _rolled(phi0)) - length, np.nan)
 
 

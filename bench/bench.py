@@ -1,0 +1,70 @@
+"""Benchmarks of brach-ocp: prints a table of measured figures against the issues' bars.
+
+Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirect``, ``spline``,
+``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock on this machine.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+import brach_ocp as bo
+from brach_ocp.methods.collocation import CollocationOptions, CollocationTranscription
+from brach_ocp.model.forms import GraphForm
+
+REPEATS = 50
+
+
+def timed(function: Callable[[], object]) -> float:
+    """Wall time of one call in s."""
+    start = time.perf_counter()
+    function()
+    return time.perf_counter() - start
+
+
+def row(name: str, value: float, unit: str, bar: str) -> None:
+    """Print one line of the table."""
+    print(f"{name:<58} {value:>12.4g} {unit:<8} {bar}")
+
+
+def bench_direct() -> None:
+    """Issue 2: build time, warm-started solve, sweep rate, and the classic benchmark."""
+    problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    options = CollocationOptions(tol=1e-10)
+    row("collocation build (graph form, default grid)", timed(
+        lambda: CollocationTranscription(GraphForm(problem.drag_law), options)), "s", "<= 0.5")
+    previous = bo.solve(problem, "collocation")
+    times = [timed(lambda: bo.solve(problem, "collocation", initial_guess=previous))
+             for _ in range(REPEATS)]
+    row("collocation warm-started solve, median", statistics.median(times) * 1e3, "ms", "<= 5")
+    coefficients = np.linspace(0.0, 1.25e-4, 100)
+    start = time.perf_counter()
+    solution = None
+    for c in coefficients:
+        solution = bo.solve(problem.with_(c=float(c)), "collocation", initial_guess=solution)
+    rate = len(coefficients) / (time.perf_counter() - start)
+    row("100-point sweep of c (quadratic), warm starts", rate, "solves/s", ">= 150")
+    benchmark = bo.Problem.benchmark()
+    bo.solve(benchmark, "collocation", form="time")
+    times = [timed(lambda: bo.solve(benchmark, "collocation", form="time")) for _ in range(10)]
+    row("classic benchmark (0,10)->(10,5), time form, cold", statistics.median(times) * 1e3,
+        "ms", "(reported)")
+
+
+SECTIONS = {"direct": bench_direct}
+
+
+def main(names: list[str]) -> None:
+    """Run the chosen sections (all by default)."""
+    print(f"{'figure':<58} {'value':>12} {'unit':<8} bar")
+    for name in names or list(SECTIONS):
+        SECTIONS[name]()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

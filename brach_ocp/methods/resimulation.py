@@ -1,0 +1,62 @@
+"""Re-simulation of a direct solution from its control, for verification and error estimates.
+
+The collocated control polynomial of each interval is integrated again with classical RK4 on
+a fine sub-grid, from the initial state only (no reset at the nodes). The mismatch between
+the re-simulated and the transcribed cost and end state estimates the discretization error.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.model.forms import PARAMETER_NAMES, Form
+
+#: RK4 sub-steps per collocation interval.
+SUBSTEPS = 16
+
+
+def _lagrange_row(roots: np.ndarray, point: float) -> np.ndarray:
+    row = np.ones(len(roots))
+    for j, node in enumerate(roots):
+        for m, other in enumerate(roots):
+            if m != j:
+                row[j] *= (point - other) / (node - other)
+    return row
+
+
+def interval_resimulator(form: Form, roots: np.ndarray, h: float) -> ca.Function:
+    """One interval: ``(X, U, T, p) -> (X_end, cost, lowest scaled speed)`` by RK4.
+
+    ``U`` holds the control values at the collocation ``roots`` (a column of length ``d``);
+    the control between them is their Lagrange polynomial.
+    """
+    dynamics = form.dynamics()
+    states = ca.SX.sym("X", form.n_states)
+    controls = ca.SX.sym("U", len(roots))
+    duration = ca.SX.sym("T")
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+
+    def rate(x, s):
+        u = ca.dot(ca.DM(_lagrange_row(roots, s)), controls)
+        dx, dj = dynamics(x, u, duration, p)
+        return dx, dj
+
+    x, cost, lowest = states, 0, ca.inf
+    step = 1.0 / SUBSTEPS
+    for m in range(SUBSTEPS):
+        s = m * step
+        k1, j1 = rate(x, s)
+        k2, j2 = rate(x + 0.5 * h * step * k1, s + 0.5 * step)
+        k3, j3 = rate(x + 0.5 * h * step * k2, s + 0.5 * step)
+        k4, j4 = rate(x + h * step * k3, s + step)
+        x = x + h * step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        cost = cost + h * step / 6 * (j1 + 2 * j2 + 2 * j3 + j4)
+        lowest = ca.fmin(lowest, x[-1])
+    return ca.Function(
+        "resimulate_interval",
+        [states, controls, duration, p],
+        [x, cost, lowest],
+        ["X", "U", "T", "p"],
+        ["X_end", "J", "lowest"],
+    )
