@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Literal
 
 import casadi as ca
@@ -109,49 +109,77 @@ class CollocationScheme:
 
 
 class CollocationTranscription(DirectTranscription):
-    """The collocation NLP of one form and grid; parameters ``p`` carry the problem data."""
+    """The collocation NLP of one form and number of intervals.
+
+    The NLP parameters are the problem data ``p`` and the interval widths ``mesh`` (summing to
+    one), so one built solver serves every problem and every distribution of its intervals.
+    """
 
     def __init__(self, form: Form, grid: Grid) -> None:
         self.form, self.grid = form, grid
         n, d = grid.intervals, grid.degree
         self.scheme = scheme = CollocationScheme.make(d, grid.points)
-        self.h = 1.0 / n
-        ns = form.n_states
         variables = self.variables = Layout()
-        nodes = variables.add("nodes", ns, n + 1)
-        inner = variables.add("inner", ns, n * d)
+        nodes = variables.add("nodes", form.n_states, n + 1)
+        inner = variables.add("inner", form.n_states, n * d)
         controls = variables.add("controls", 1, n * d)
         duration = variables.add("duration", 1, 1)
-        parameters = ca.SX.sym("p", len(PARAMETER_NAMES))
-        dynamics = form.dynamics().map(n * d)
-        rates, running = dynamics(inner, controls, duration, parameters)
+        problem_data = ca.SX.sym("p", len(PARAMETER_NAMES))
+        mesh = ca.SX.sym("mesh", 1, n)
+        self._mapped_dynamics = form.dynamics().map(n * d)
+        rates, running = self._mapped_dynamics(inner, controls, duration, problem_data)
         defects, continuity = [], []
         for k in range(n):
             block = ca.horzcat(nodes[:, k], inner[:, k * d : (k + 1) * d])
-            slope_poly = ca.mtimes(block, scheme.derivative[:, 1:]) / self.h
+            slope_poly = ca.mtimes(block, scheme.derivative[:, 1:]) / mesh[k]
             defects.append(rates[:, k * d : (k + 1) * d] - slope_poly)
             continuity.append(nodes[:, k + 1] - ca.mtimes(block, scheme.end))
         self.constraints = Layout()
         self.constraints.add_expression("collocation", ca.horzcat(*defects))
         self.constraints.add_expression("continuity", ca.horzcat(*continuity))
-        weights = np.tile(scheme.weights, n) * self.h
-        cost = ca.mtimes(running, weights) + (duration if form.free_time else 0)
-        self._finish(cost, parameters, grid.tol, grid.max_iter)
-        resimulate = interval_resimulator(form, scheme.tau[1:], self.h).mapaccum(n)
-        end, pieces, lowest = resimulate(
-            nodes[:, 0], ca.reshape(controls, d, n), duration, parameters
+        interval_costs = ca.mtimes(scheme.weights[None, :], ca.reshape(running, d, n)) * mesh
+        terminal = duration if form.free_time else 0
+        self._finish(
+            ca.sum2(interval_costs) + terminal,
+            ca.vertcat(problem_data, mesh.T),
+            grid.tol,
+            grid.max_iter,
         )
-        self._resimulate = ca.Function(
-            "resimulate",
-            [self.variables.vector, parameters],
-            [end[:, -1], ca.sum2(pieces) + (duration if form.free_time else 0), ca.mmin(lowest)],
+        self._resimulate = self._resimulation(
+            nodes, controls, duration, problem_data, mesh, interval_costs
         )
 
-    @property
-    def tau_inner(self) -> np.ndarray:
-        """Scaled positions of the inner collocation points, interval by interval."""
-        starts = np.arange(self.grid.intervals) * self.h
-        return (starts[:, None] + self.h * self.scheme.tau[None, 1:]).ravel()
+    def _resimulation(self, nodes, controls, duration, problem_data, mesh, interval_costs):
+        """Function ``(w, p, mesh) -> (end state, cost, lowest speed, error per interval)``.
+
+        The chained re-simulation from ``x0`` gives the end state and the cost; the per-interval
+        one, started at each node, gives a local error indicator used to refine the mesh.
+        """
+        n, d = self.grid.intervals, self.grid.degree
+        interval = interval_resimulator(self.form, self.scheme.tau[1:])
+        coefficients = ca.reshape(controls, d, n)
+        end, pieces, lowest = interval.mapaccum(n)(
+            nodes[:, 0], coefficients, duration, problem_data, mesh
+        )
+        local_end, local_cost, _ = interval.map(n)(
+            nodes[:, :n], coefficients, duration, problem_data, mesh
+        )
+        indicator = ca.vertcat(
+            ca.fabs(local_end - nodes[:, 1:]), ca.fabs(local_cost - interval_costs)
+        )
+        terminal = duration if self.form.free_time else 0
+        return ca.Function(
+            "resimulate",
+            [self.variables.vector, problem_data, mesh],
+            [end[:, -1], ca.sum2(pieces) + terminal, ca.mmin(lowest), indicator],
+        )
+
+    def tau_points(self, mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Scaled positions of the nodes and of the inner points (interval by interval)."""
+        nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+        nodes[-1] = 1.0
+        inner = nodes[:-1, None] + mesh[:, None] * self.scheme.tau[None, 1:]
+        return nodes, inner.ravel()
 
     def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Variable bounds, with the boundary conditions as fixed node values."""
@@ -176,64 +204,91 @@ class CollocationTranscription(DirectTranscription):
         }
         return self.variables.pack(blocks_low), self.variables.pack(blocks_high)
 
-    def initial_guess(self, problem: Problem) -> np.ndarray:
-        """The frictionless cycloid on the grid."""
-        tau_nodes = np.linspace(0, 1, self.grid.intervals + 1)
-        nodes, _, duration = self.form.guess(problem, tau_nodes)
-        inner, controls, _ = self.form.guess(problem, self.tau_inner)
+    def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
+        """A start on ``mesh``: the coarser solution ``coarse`` interpolated, or the cycloid."""
+        tau_nodes, tau_inner = self.tau_points(mesh)
+        if coarse is not None and "scaled" in coarse.extras:
+            scaled = coarse.extras["scaled"]
+
+            def sample(tau):
+                states = np.vstack([np.interp(tau, scaled["tau"], row) for row in scaled["states"]])
+                controls = np.interp(tau, scaled["tau"], scaled["controls"])[None, :]
+                return states, controls, scaled["duration"]
+        else:
+
+            def sample(tau):
+                return self.form.guess(problem, tau)
+
+        nodes, _, duration = sample(tau_nodes)
+        inner, controls, _ = sample(tau_inner)
         blocks = {"nodes": nodes, "inner": inner, "controls": controls, "duration": duration}
         return self.variables.pack(blocks)
 
-    def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
-        """Solve for ``problem``, warm-started from ``warm`` when it came from this grid."""
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (uniform by default).
+
+        ``warm`` gives a primal-dual warm start when it came from this transcription and mesh,
+        an interpolated start when it came from another collocation grid.
+        """
         unsupported = self.form.unsupported(problem)
         if unsupported:
             return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
+        parameters = np.concatenate([problem.parameters, mesh])
         lower, upper = self.bounds(problem)
-        nlp_start = warm.extras.get("nlp") if warm is not None else None
-        if nlp_start is not None and nlp_start["key"] == self.key:
-            result = self.run(
-                problem, lower, upper, nlp_start["w"], (nlp_start["lam_w"], nlp_start["lam_g"])
-            )
+        start = warm.extras.get("nlp") if warm is not None else None
+        if start is not None and start["key"] == self.key and np.array_equal(start["mesh"], mesh):
+            duals = (start["lam_w"], start["lam_g"])
+            result = self.run(problem, lower, upper, start["w"], duals, parameters)
         else:
-            result = self.run(problem, lower, upper, self.initial_guess(problem))
-        return self._solution(problem, method, result)
+            guess = self.initial_guess(problem, mesh, warm)
+            result = self.run(problem, lower, upper, guess, parameters=parameters)
+        return self._solution(problem, method, result, mesh)
 
     @property
     def key(self) -> tuple:
         """Identity of this transcription (form, law and grid)."""
         return ("collocation", self.form.name, self.form.law.name, self.grid)
 
-    def error_estimate(self, problem: Problem, result) -> tuple[float, float]:
-        """Relative final-time error estimate and lowest re-simulated scaled speed.
+    def verify(self, problem: Problem, result, mesh) -> dict:
+        """Re-simulate the solved control: error estimate, lowest speed, error per interval.
 
-        The control is re-simulated (:mod:`resimulation`); the cost mismatch plus the miss of
-        the fixed end values, turned into time at the final speed, estimate the error of
-        ``final_time``.
+        The relative final-time error is estimated by the cost mismatch plus the miss of the
+        fixed end values, turned into time at the final speed.
         """
-        end, cost, lowest = (
-            np.array(v).ravel() for v in self._resimulate(result.w, problem.parameters)
+        end, cost, lowest, indicator = (
+            np.array(value) for value in self._resimulate(result.w, problem.parameters, mesh)
         )
+        end, cost, lowest = end.ravel(), cost.item(), lowest.item()
         target = self.form.bounds(problem)["final"]
         fixed = ~np.isnan(target)
         miss = float(np.max(np.abs(end[fixed] - target[fixed])))
         speed_end = max(float(end[-1]), MIN_SCALED_SPEED)
-        estimate = (abs(float(cost[0]) - result.cost) + miss / speed_end) / abs(result.cost)
-        return estimate, float(lowest[0])
+        estimate = (abs(cost - result.cost) + miss / speed_end) / abs(result.cost)
+        return {
+            "error_estimate": estimate,
+            "lowest_speed": lowest,
+            "indicator": np.max(indicator, axis=0),
+        }
 
-    def _solution(self, problem: Problem, method: str, result) -> Solution:
+    def _solution(self, problem: Problem, method: str, result, mesh) -> Solution:
         blocks = self.variables.unpack(result.w)
         free_speeds = np.concatenate([blocks["nodes"][-1, 1:], blocks["inner"][-1]])
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
-        estimate, lowest = self.error_estimate(problem, result)
-        if status is Status.SOLVED and not lowest > 0:
-            status, message = (
-                Status.VERIFICATION_FAILED,
-                ("re-simulating the solved control, the speed reaches zero on the path"),
-            )
-        result.stats["error_estimate"] = estimate
-        samples = self._samples(problem, blocks)
-        samples["lam"] = self._multiplier(problem, result, samples["v"])
+        check = self.verify(problem, result, mesh)
+        if status is Status.SOLVED and not check["lowest_speed"] > 0:
+            status = Status.VERIFICATION_FAILED
+            message = "re-simulating the solved control, the speed reaches zero on the path"
+        tau, states, controls = self._sorted_points(blocks, mesh)
+        samples = self._samples(problem, blocks, mesh, tau, states, controls)
+        samples["lam"] = self._multiplier(problem, result, samples["v"], mesh)
         return Solution(
             problem=problem,
             method=method,
@@ -242,6 +297,7 @@ class CollocationTranscription(DirectTranscription):
             final_time=result.cost * self.form.time_scale(problem),
             stats={
                 **result.stats,
+                "error_estimate": check["error_estimate"],
                 "form": self.form.name,
                 "intervals": self.grid.intervals,
                 "degree": self.grid.degree,
@@ -250,14 +306,23 @@ class CollocationTranscription(DirectTranscription):
             extras={
                 "nlp": {
                     "key": self.key,
+                    "mesh": mesh,
                     "w": result.w,
                     "lam_w": result.lam_w,
                     "lam_g": result.lam_g,
-                }
+                },
+                "error_indicator": check["indicator"],
+                "scaled": {
+                    "tau": tau,
+                    "states": states,
+                    "controls": controls,
+                    "duration": float(blocks["duration"][0, 0]),
+                },
             },
             **samples,
         )
 
+    @cached_property
     def _grid_order(self) -> np.ndarray:
         """Indices that interleave nodes and inner points along ``τ`` (no duplicate ``τ = 1``)."""
         n, d = self.grid.intervals, self.grid.degree
@@ -269,52 +334,56 @@ class CollocationTranscription(DirectTranscription):
         order.append(n)
         return np.array(order)
 
-    def _samples(self, problem: Problem, blocks) -> dict[str, np.ndarray]:
-        """Physical samples on nodes and inner points, sorted along ``τ``."""
-        n, d, scheme = self.grid.intervals, self.grid.degree, self.scheme
-        roots = scheme.tau[1:]
+    def _sorted_points(self, blocks, mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``τ``, scaled states and controls on nodes and inner points, in order along ``τ``.
+
+        Node controls extrapolate each interval's control polynomial to its start (and the
+        last one to ``τ = 1``).
+        """
+        n, d = self.grid.intervals, self.grid.degree
+        roots = self.scheme.tau[1:]
         controls = blocks["controls"].reshape(n, d)
         to_start = lagrange_matrix(roots, np.array([0.0]))
         to_end = lagrange_matrix(roots, np.array([1.0]))
         node_controls = np.concatenate([controls @ to_start.T, controls[-1:] @ to_end.T]).ravel()
-        tau = np.concatenate([np.linspace(0, 1, n + 1), self.tau_inner])
+        tau = np.concatenate(self.tau_points(mesh))
         states = np.hstack([blocks["nodes"], blocks["inner"]])
         all_controls = np.concatenate([node_controls, blocks["controls"].ravel()])
-        order = self._grid_order()
+        order = self._grid_order
+        return tau[order], states[:, order], all_controls[order]
+
+    def _samples(self, problem: Problem, blocks, mesh, tau, states, controls) -> dict:
+        """Physical samples on nodes and inner points, sorted along ``τ``."""
         duration = float(blocks["duration"][0, 0])
-        physical = self.form.unscale(
-            problem, tau[order], states[:, order], all_controls[None, order], duration
-        )
+        physical = self.form.unscale(problem, tau, states, controls[None, :], duration)
         if "t" not in physical:
-            physical["t"] = self._graph_time(problem, blocks)[order]
+            physical["t"] = self._graph_time(problem, blocks, mesh)[self._grid_order]
         physical.pop("theta", None)
         return physical
 
-    def _graph_time(self, problem: Problem, blocks) -> np.ndarray:
+    def _graph_time(self, problem: Problem, blocks, mesh) -> np.ndarray:
         """``t`` at nodes and inner points: the quadrature of ``dt/dx`` through each interval."""
         n, d = self.grid.intervals, self.grid.degree
-        rates = self.form.dynamics().map(n * d)(
-            blocks["inner"], blocks["controls"], 1.0, problem.parameters
-        )[1]
-        running = np.array(rates).reshape(n, d) * self.h * self.form.time_scale(problem)
+        rates = self._mapped_dynamics(blocks["inner"], blocks["controls"], 1.0, problem.parameters)
+        running = np.array(rates[1]).reshape(n, d) * mesh[:, None] * self.form.time_scale(problem)
         node_times = np.concatenate([[0.0], np.cumsum(running @ self.scheme.weights)])
         inner_times = node_times[:-1, None] + running @ self.scheme.integration.T
         return np.concatenate([node_times, inner_times.ravel()])
 
-    def _multiplier(self, problem: Problem, result, speeds: np.ndarray) -> np.ndarray:
+    def _multiplier(self, problem: Problem, result, speeds: np.ndarray, mesh) -> np.ndarray:
         """``λ = -p_v / v`` from the defect multipliers (model.md), on the sample grid.
 
         The continuity multipliers give the costate at the nodes, the collocation multipliers
         divided by the quadrature weights at the inner points; ``p_v(x1) = 0``.
         """
         n, d = self.grid.intervals, self.grid.degree
-        ns = self.form.n_states
+        speed_row = self.form.n_states - 1
         duals = self.constraints.unpack(result.lam_g)
-        speed_row = ns - 1
         node_costate = np.concatenate([[np.nan], -duals["continuity"][speed_row]])
         node_costate[0] = -self.variables.unpack(result.lam_w)["nodes"][speed_row, 0]
-        inner = duals["collocation"][speed_row].reshape(n, d) / (self.h * self.scheme.weights)
-        costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order()]
+        weights = mesh[:, None] * self.scheme.weights[None, :]
+        inner = duals["collocation"][speed_row].reshape(n, d) / weights
+        costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order]
         scale = self.form.time_scale(problem) / problem.speed_scale
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
@@ -354,23 +423,19 @@ class Collocation:
     def solve(
         self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None
     ) -> Solution:
-        """Double the grid, trying each candidate form, until the estimate meets ``accuracy``.
+        """Refine the mesh of each candidate form until the estimate meets ``accuracy``.
 
-        A form that fails is dropped; every attempt (form, intervals, status, estimate) is
-        recorded in ``stats["attempts"]``. If no grid meets ``accuracy``, the most accurate
-        solution comes back with ``Status.NOT_CONVERGED``.
+        Each round doubles the number of intervals and places them where the re-simulation
+        found the local error (:func:`refined_mesh`), starting from the coarser solution. A
+        form that fails is dropped; every attempt is recorded in ``stats["attempts"]``. If no
+        mesh meets ``accuracy``, the most accurate solution comes back ``NOT_CONVERGED``.
         """
         attempts: list[dict] = []
-        forms = list(preferred_forms(problem, options.form))
+        previous = dict.fromkeys(preferred_forms(problem, options.form), initial_guess)
         best, intervals = None, options.intervals
-        while forms and intervals <= options.max_intervals:
-            for form in list(forms):
-                grid = Grid(
-                    form, intervals, options.degree, options.points, options.tol, options.max_iter
-                )
-                solution = collocation_transcription(problem.drag_law, grid).solve(
-                    problem, self.name, initial_guess
-                )
+        while previous and intervals <= options.max_intervals:
+            for form, coarse in list(previous.items()):
+                solution = self._attempt(problem, options, form, intervals, coarse)
                 estimate = solution.stats.get("error_estimate", float("nan"))
                 attempts.append(
                     {
@@ -383,8 +448,10 @@ class Collocation:
                 if solution.success and (estimate <= options.accuracy or not options.accuracy):
                     return _with_attempts(solution, attempts)
                 if not solution.success:
-                    forms.remove(form)
-                elif best is None or estimate < best.stats["error_estimate"]:
+                    del previous[form]
+                    continue
+                previous[form] = solution
+                if best is None or estimate < best.stats["error_estimate"]:
                     best = solution
             intervals *= 2
         if best is None:
@@ -392,9 +459,44 @@ class Collocation:
         best.status = Status.NOT_CONVERGED
         best.message = (
             f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
-            f"{options.accuracy:.1e} on the finest grid tried ({best.stats['intervals']} intervals)"
+            f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
+            "intervals)"
         )
         return _with_attempts(best, attempts)
+
+    def _attempt(self, problem, options, form, intervals, coarse: Solution | None) -> Solution:
+        """One solve of ``form`` with ``intervals``, on a mesh refined from ``coarse``."""
+        grid = Grid(form, intervals, options.degree, options.points, options.tol, options.max_iter)
+        mesh = None
+        if coarse is not None and "error_indicator" in coarse.extras:
+            old_mesh = coarse.extras["nlp"]["mesh"]
+            if len(old_mesh) != intervals:
+                mesh = refined_mesh(
+                    old_mesh, coarse.extras["error_indicator"], intervals, options.degree + 1
+                )
+        transcription = collocation_transcription(problem.drag_law, grid)
+        return transcription.solve(problem, self.name, coarse, mesh)
+
+
+#: Share of the new intervals spread uniformly whatever the error indicator says.
+UNIFORM_SHARE = 0.2
+
+
+def refined_mesh(mesh: np.ndarray, indicator: np.ndarray, intervals: int, order: int) -> np.ndarray:
+    """A mesh of ``intervals`` widths that equidistributes the local error.
+
+    With a local error ``e_k ≈ C_k h_k^order`` on old interval ``k``, the interval density
+    ``C^(1/order)`` integrates to ``e_k^(1/order)`` over it; the new nodes split that integral
+    (plus a uniform share) evenly.
+    """
+    weight = np.maximum(indicator, 0.0) ** (1.0 / order)
+    total = weight.sum()
+    weight = (1 - UNIFORM_SHARE) * weight / total + UNIFORM_SHARE * mesh if total > 0 else mesh
+    nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+    cumulative = np.concatenate([[0.0], np.cumsum(weight)])
+    new_nodes = np.interp(np.linspace(0, cumulative[-1], intervals + 1), cumulative, nodes)
+    new_nodes[0], new_nodes[-1] = 0.0, 1.0
+    return np.diff(new_nodes)
 
 
 def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:

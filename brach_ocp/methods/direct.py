@@ -69,11 +69,15 @@ class DirectTranscription:
             for warm in (False, True)
         }
 
-    def run(self, problem: Problem, lower, upper, guess, duals=None) -> NlpResult:
-        """Solve the NLP for ``problem`` from ``guess`` (and ``duals = (lam_w, lam_g)``)."""
+    def run(self, problem: Problem, lower, upper, guess, duals=None, parameters=None) -> NlpResult:
+        """Solve the NLP for ``problem`` from ``guess`` (and ``duals = (lam_w, lam_g)``).
+
+        ``parameters`` defaults to ``problem.parameters``; transcriptions with more NLP
+        parameters (a mesh, say) pass the whole vector.
+        """
         arguments = {
             "x0": guess,
-            "p": problem.parameters,
+            "p": problem.parameters if parameters is None else parameters,
             "lbx": lower,
             "ubx": upper,
             "lbg": 0,

@@ -25,8 +25,8 @@ def _lagrange_row(roots: np.ndarray, point: float) -> np.ndarray:
     return row
 
 
-def interval_resimulator(form: Form, roots: np.ndarray, h: float) -> ca.Function:
-    """One interval: ``(X, U, T, p) -> (X_end, cost, lowest scaled speed)`` by RK4.
+def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
+    """One interval of width ``h``: ``(X, U, T, p, h) -> (X_end, cost, lowest speed)`` by RK4.
 
     ``U`` holds the control values at the collocation ``roots`` (a column of length ``d``);
     the control between them is their Lagrange polynomial.
@@ -36,6 +36,7 @@ def interval_resimulator(form: Form, roots: np.ndarray, h: float) -> ca.Function
     controls = ca.SX.sym("U", len(roots))
     duration = ca.SX.sym("T")
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    h = ca.SX.sym("h")
 
     def rate(x, s):
         u = ca.dot(ca.DM(_lagrange_row(roots, s)), controls)
@@ -55,8 +56,8 @@ def interval_resimulator(form: Form, roots: np.ndarray, h: float) -> ca.Function
         lowest = ca.fmin(lowest, x[-1])
     return ca.Function(
         "resimulate_interval",
-        [states, controls, duration, p],
+        [states, controls, duration, p, h],
         [x, cost, lowest],
-        ["X", "U", "T", "p"],
+        ["X", "U", "T", "p", "h"],
         ["X_end", "J", "lowest"],
     )

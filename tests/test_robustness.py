@@ -1,0 +1,131 @@
+"""Issue 6: every call returns a verified success or a clear failure, across the problem space."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from problem_space import random_problem
+from references import paper_problem
+
+import brach_ocp as bo
+
+AGREEMENT_TOL = 1e-6  # issue 6: a verified success against a second method, relative
+BOUNDARY_TOL = 1e-9  # relative to the length scale: end heights of a success
+DEFAULT_ACCURACY = 1e-8  # collocation's default final-time accuracy
+EXAMPLES = 30  # bounded so that CI stays fast
+
+FAILURES = {
+    bo.Status.INFEASIBLE_ENERGY,
+    bo.Status.INFEASIBLE_DRAG,
+    bo.Status.SPEED_LIMIT,
+    bo.Status.VERTICAL_TANGENT,
+    bo.Status.SOLVER_FAILED,
+    bo.Status.NOT_CONVERGED,
+    bo.Status.VERIFICATION_FAILED,
+    bo.Status.UNSUPPORTED,
+}
+
+
+def other_form(solution):
+    return "graph" if solution.stats["form"] == "time" else "time"
+
+
+def second_method(problem, solution):
+    """The other form; where it cannot solve the case, the same form on another mesh."""
+    second = bo.solve(problem, "collocation", form=other_form(solution))
+    if second.success:
+        return second
+    assert second.status in FAILURES and second.message
+    finer = 2 * solution.stats["intervals"]
+    second = bo.solve(problem, "collocation", form=solution.stats["form"], intervals=finer)
+    assert second.success, second.message
+    return second
+
+
+def assert_verified_or_clear(problem, solution):
+    if not solution.success:
+        assert solution.status in FAILURES and solution.message
+        return
+    assert np.all(solution.v[1:] > 0) and np.all(np.isfinite(solution.y))
+    scale = problem.length + abs(problem.y1 - problem.y0)
+    assert abs(solution.y[0] - problem.y0) <= BOUNDARY_TOL * scale
+    assert abs(solution.y[-1] - problem.y1) <= BOUNDARY_TOL * scale
+    assert solution.stats["error_estimate"] <= DEFAULT_ACCURACY
+
+
+@settings(
+    max_examples=EXAMPLES,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_every_result_is_verified_or_a_clear_failure(seed):
+    problem = random_problem(np.random.default_rng(seed))
+    solution = bo.solve(problem, "collocation")
+    assert_verified_or_clear(problem, solution)
+    if solution.success:
+        second = bo.solve(problem, "collocation", form=other_form(solution))
+        if second.success:
+            assert second.final_time == pytest.approx(solution.final_time, rel=AGREEMENT_TOL)
+        else:
+            assert second.status in FAILURES and second.message
+
+
+@pytest.mark.parametrize(
+    ("problem", "status"),
+    [
+        (paper_problem().with_(y1=paper_problem().energy_height), bo.Status.INFEASIBLE_ENERGY),
+        (paper_problem().with_(y1=paper_problem().energy_height + 1), bo.Status.INFEASIBLE_ENERGY),
+        (paper_problem("constant", 10.0), bo.Status.INFEASIBLE_DRAG),
+        (paper_problem("constant", 50.0), bo.Status.INFEASIBLE_DRAG),
+        (bo.Problem(x0=0, y0=0, x1=100, y1=0, v0=0), bo.Status.INFEASIBLE_ENERGY),
+    ],
+)
+def test_energy_infeasible_cases_say_why(problem, status):
+    solution = bo.solve(problem, "collocation")
+    assert solution.status is status and not solution.success
+    assert "energy" in solution.message or "drag" in solution.message
+
+
+@pytest.mark.parametrize("c", [9.0, 9.9])
+def test_constant_drag_close_to_the_limit_is_solved_and_verified(c):
+    problem = paper_problem("constant", c)
+    solution = bo.solve(problem, "collocation")
+    assert_verified_or_clear(problem, solution)
+    assert solution.success, solution.message
+    second = second_method(problem, solution)
+    assert second.final_time == pytest.approx(solution.final_time, rel=AGREEMENT_TOL)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"x1": 10.0},
+        {"x1": 50_000.0},
+        {"y1": 2000.0},
+        {"y1": 4500.0},
+        {"y1": 0.0, "x1": 100.0},
+        {"v0": 0.0, "y1": 2500.0},
+        {"v0": 400.0},
+    ],
+)
+@pytest.mark.parametrize(("law", "c"), [("none", 0.0), ("linear", 0.01), ("quadratic", 5e-5)])
+def test_targets_below_above_near_and_far_are_solved_and_verified(changes, law, c):
+    problem = paper_problem(law, c).with_(**changes)
+    solution = bo.solve(problem, "collocation")
+    assert solution.success, solution.message
+    assert_verified_or_clear(problem, solution)
+    second = second_method(problem, solution)
+    assert second.final_time == pytest.approx(solution.final_time, rel=AGREEMENT_TOL)
+
+
+def test_an_explicit_form_that_cannot_represent_the_case_fails_clearly():
+    solution = bo.solve(paper_problem().with_(v0=0.0, y1=2000.0), "collocation", form="graph")
+    assert solution.status is bo.Status.UNSUPPORTED and "form='time'" in solution.message
+
+
+def test_attempts_are_recorded():
+    solution = bo.solve(paper_problem("constant", 9.9), "collocation")
+    assert len(solution.stats["attempts"]) > 1
+    assert solution.stats["attempts"][-1]["error_estimate"] <= DEFAULT_ACCURACY
