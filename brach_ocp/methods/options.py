@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 from typing import Any, Literal, TypeVar
@@ -42,6 +43,13 @@ def _check_value(method: str, name: str, value: Any, hint: Any, spec: dict) -> A
     return value
 
 
+@functools.cache
+def _fields_and_hints(options_type: type) -> tuple[dict, dict]:
+    """Fields and resolved type hints of an options dataclass (resolved once per class)."""
+    fields = {f.name: f for f in dataclasses.fields(options_type)}
+    return fields, typing.get_type_hints(options_type)
+
+
 def parse_options(options_type: type[OptionsT], method: str, given: dict[str, Any]) -> OptionsT:
     """Build ``options_type`` from keyword options, checking names, types and ranges.
 
@@ -52,8 +60,7 @@ def parse_options(options_type: type[OptionsT], method: str, given: dict[str, An
     ValueError
         For a value out of its range or not among its choices.
     """
-    fields = {f.name: f for f in dataclasses.fields(options_type)}
-    hints = typing.get_type_hints(options_type)
+    fields, hints = _fields_and_hints(options_type)
     checked = {}
     for name, value in given.items():
         if name not in fields:
