@@ -36,24 +36,44 @@ def bench_direct() -> None:
     """Issue 2: build time, warm-started solve, sweep rate, and the classic benchmark."""
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
     options = CollocationOptions(tol=1e-10)
-    row("collocation build (graph form, default grid)", timed(
-        lambda: CollocationTranscription(GraphForm(problem.drag_law), options)), "s", "<= 0.5")
-    previous = bo.solve(problem, "collocation")
-    times = [timed(lambda: bo.solve(problem, "collocation", initial_guess=previous))
-             for _ in range(REPEATS)]
-    row("collocation warm-started solve, median", statistics.median(times) * 1e3, "ms", "<= 5")
-    coefficients = np.linspace(0.0, 1.25e-4, 100)
-    start = time.perf_counter()
-    solution = None
-    for c in coefficients:
-        solution = bo.solve(problem.with_(c=float(c)), "collocation", initial_guess=solution)
-    rate = len(coefficients) / (time.perf_counter() - start)
-    row("100-point sweep of c (quadratic), warm starts", rate, "solves/s", ">= 150")
+    row(
+        "collocation build (graph form, default grid)",
+        timed(lambda: CollocationTranscription(GraphForm(problem.drag_law), options)),
+        "s",
+        "<= 0.5",
+    )
+    for label, accuracy in (("one NLP solve, accuracy=0", 0.0), ("default accuracy 1e-8", 1e-8)):
+        previous = bo.solve(problem, "collocation", accuracy=accuracy)
+        times = [
+            timed(
+                lambda: bo.solve(problem, "collocation", initial_guess=previous, accuracy=accuracy)
+            )  # noqa: B023
+            for _ in range(REPEATS)
+        ]
+        row(
+            f"collocation warm-started solve ({label}), median",
+            statistics.median(times) * 1e3,
+            "ms",
+            "<= 5" if not accuracy else "(two mesh levels)",
+        )
+        coefficients = np.linspace(0.0, 1.25e-4, 100)
+        start = time.perf_counter()
+        solution = None
+        for c in coefficients:
+            solution = bo.solve(
+                problem.with_(c=float(c)), "collocation", initial_guess=solution, accuracy=accuracy
+            )
+        rate = len(coefficients) / (time.perf_counter() - start)
+        row(f"100-point sweep of c (quadratic, {label})", rate, "solves/s", ">= 150")
     benchmark = bo.Problem.benchmark()
     bo.solve(benchmark, "collocation", form="time")
     times = [timed(lambda: bo.solve(benchmark, "collocation", form="time")) for _ in range(10)]
-    row("classic benchmark (0,10)->(10,5), time form, cold", statistics.median(times) * 1e3,
-        "ms", "(reported)")
+    row(
+        "classic benchmark (0,10)->(10,5), time form, cold",
+        statistics.median(times) * 1e3,
+        "ms",
+        "(reported)",
+    )
 
 
 SECTIONS = {"direct": bench_direct}

@@ -31,13 +31,13 @@ def other_form(solution):
 
 
 def second_method(problem, solution):
-    """The other form; where it cannot solve the case, the same form on another mesh."""
+    """The other form; where it cannot solve the case, the same form at another degree."""
     second = bo.solve(problem, "collocation", form=other_form(solution))
     if second.success:
         return second
     assert second.status in FAILURES and second.message
-    finer = 2 * solution.stats["intervals"]
-    second = bo.solve(problem, "collocation", form=solution.stats["form"], intervals=finer)
+    degree = solution.stats["degree"] + 1
+    second = bo.solve(problem, "collocation", form=solution.stats["form"], degree=degree)
     assert second.success, second.message
     return second
 

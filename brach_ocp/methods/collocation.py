@@ -48,7 +48,7 @@ class CollocationOptions:
         Relative tolerance on the final time. The error is estimated by re-simulating the
         control; the grid is doubled until the estimate meets it (``0`` accepts the first grid).
     max_intervals : int
-        Finest grid the refinement may use.
+        Finest grid the refinement may use (at least twice ``intervals``).
     """
 
     intervals: int = bounded(20, 1, 5000)
@@ -230,11 +230,13 @@ class CollocationTranscription(DirectTranscription):
         method: str,
         warm: Solution | None,
         mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
     ) -> Solution:
         """Solve ``problem`` on ``mesh`` (uniform by default).
 
-        ``warm`` gives a primal-dual warm start when it came from this transcription and mesh,
-        an interpolated start when it came from another collocation grid.
+        ``warm`` gives a primal-dual warm start when it (or its coarser level) came from this
+        transcription; otherwise the start is ``coarse`` or ``warm`` interpolated onto the
+        mesh, or the cycloid.
         """
         unsupported = self.form.unsupported(problem)
         if unsupported:
@@ -243,14 +245,26 @@ class CollocationTranscription(DirectTranscription):
         mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         parameters = np.concatenate([problem.parameters, mesh])
         lower, upper = self.bounds(problem)
-        start = warm.extras.get("nlp") if warm is not None else None
-        if start is not None and start["key"] == self.key and np.array_equal(start["mesh"], mesh):
+        start = self._matching_start(warm)
+        if start is not None:
             duals = (start["lam_w"], start["lam_g"])
             result = self.run(problem, lower, upper, start["w"], duals, parameters)
         else:
-            guess = self.initial_guess(problem, mesh, warm)
+            guess = self.initial_guess(problem, mesh, coarse or warm)
             result = self.run(problem, lower, upper, guess, parameters=parameters)
         return self._solution(problem, method, result, mesh)
+
+    def _matching_start(self, warm: Solution | None) -> dict | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription.
+
+        The mesh may differ: it is a parameter, like ``c``, and the point stays a good start.
+        """
+        candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
+        for candidate in candidates:
+            start = candidate.extras.get("nlp") if candidate is not None else None
+            if start is not None and start["key"] == self.key:
+                return start
+        return None
 
     @property
     def key(self) -> tuple:
@@ -423,36 +437,39 @@ class Collocation:
     def solve(
         self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None
     ) -> Solution:
-        """Refine the mesh of each candidate form until the estimate meets ``accuracy``.
+        """Refine the mesh until two successive levels agree to ``accuracy``.
 
-        Each round doubles the number of intervals and places them where the re-simulation
-        found the local error (:func:`refined_mesh`), starting from the coarser solution. A
-        form that fails is dropped; every attempt is recorded in ``stats["attempts"]``. If no
-        mesh meets ``accuracy``, the most accurate solution comes back ``NOT_CONVERGED``.
+        Each level doubles the number of intervals and places them where the re-simulation
+        of the coarser level found the local error (:func:`refined_mesh`). The error estimate
+        of a level is the larger of its re-simulation mismatch and the change of the final
+        time from the previous level. Forms are tried in order; within a level, the first
+        whose re-simulation meets ``accuracy`` ends the level, and a form that fails is
+        dropped. Every attempt is recorded in ``stats["attempts"]``; if no level meets
+        ``accuracy``, the most accurate solution comes back ``NOT_CONVERGED``.
         """
         attempts: list[dict] = []
-        previous = dict.fromkeys(preferred_forms(problem, options.form), initial_guess)
-        best, intervals = None, options.intervals
-        while previous and intervals <= options.max_intervals:
-            for form, coarse in list(previous.items()):
-                solution = self._attempt(problem, options, form, intervals, coarse)
-                estimate = solution.stats.get("error_estimate", float("nan"))
-                attempts.append(
-                    {
-                        "form": form,
-                        "intervals": intervals,
-                        "status": str(solution.status),
-                        "error_estimate": estimate,
-                    }
+        coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
+        best, solution, intervals = None, None, options.intervals
+        finest = max(options.max_intervals, 2 * options.intervals)
+        while coarser and intervals <= finest:
+            for form in list(coarser):
+                solution = self._level(
+                    problem, options, form, intervals, coarser[form], initial_guess
                 )
-                if solution.success and (estimate <= options.accuracy or not options.accuracy):
-                    return _with_attempts(solution, attempts)
+                attempts.append(_attempt_record(form, intervals, solution))
                 if not solution.success:
-                    del previous[form]
+                    del coarser[form]
                     continue
-                previous[form] = solution
+                coarser[form] = solution
+                estimate = solution.stats["error_estimate"]
+                if not options.accuracy or (
+                    "coarser" in solution.extras and estimate <= options.accuracy
+                ):
+                    return _with_attempts(solution, attempts)
                 if best is None or estimate < best.stats["error_estimate"]:
                     best = solution
+                if solution.stats["resimulation_estimate"] <= options.accuracy:
+                    break
             intervals *= 2
         if best is None:
             return _with_attempts(solution, attempts)
@@ -464,18 +481,30 @@ class Collocation:
         )
         return _with_attempts(best, attempts)
 
-    def _attempt(self, problem, options, form, intervals, coarse: Solution | None) -> Solution:
+    def _level(self, problem, options, form, intervals, coarse, initial_guess) -> Solution:
+        """Solve one level; its estimate includes the change from the ``coarse`` level."""
+        solution = self._attempt(problem, options, form, intervals, coarse, initial_guess)
+        solution.stats["resimulation_estimate"] = solution.stats.get("error_estimate", np.nan)
+        if solution.success and coarse is not None:
+            change = abs(solution.final_time - coarse.final_time) / solution.final_time
+            solution.stats["error_estimate"] = max(solution.stats["error_estimate"], change)
+            coarse.extras.pop("coarser", None)
+            solution.extras["coarser"] = coarse
+        return solution
+
+    def _attempt(self, problem, options, form, intervals, coarse, initial_guess) -> Solution:
         """One solve of ``form`` with ``intervals``, on a mesh refined from ``coarse``."""
         grid = Grid(form, intervals, options.degree, options.points, options.tol, options.max_iter)
         mesh = None
-        if coarse is not None and "error_indicator" in coarse.extras:
-            old_mesh = coarse.extras["nlp"]["mesh"]
-            if len(old_mesh) != intervals:
-                mesh = refined_mesh(
-                    old_mesh, coarse.extras["error_indicator"], intervals, options.degree + 1
-                )
+        if coarse is not None:
+            mesh = refined_mesh(
+                coarse.extras["nlp"]["mesh"],
+                coarse.extras["error_indicator"],
+                intervals,
+                options.degree + 1,
+            )
         transcription = collocation_transcription(problem.drag_law, grid)
-        return transcription.solve(problem, self.name, coarse, mesh)
+        return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
 
 #: Share of the new intervals spread uniformly whatever the error indicator says.
@@ -497,6 +526,15 @@ def refined_mesh(mesh: np.ndarray, indicator: np.ndarray, intervals: int, order:
     new_nodes = np.interp(np.linspace(0, cumulative[-1], intervals + 1), cumulative, nodes)
     new_nodes[0], new_nodes[-1] = 0.0, 1.0
     return np.diff(new_nodes)
+
+
+def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:
+    return {
+        "form": form,
+        "intervals": intervals,
+        "status": str(solution.status),
+        "error_estimate": solution.stats.get("error_estimate", float("nan")),
+    }
 
 
 def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:
