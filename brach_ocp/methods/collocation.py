@@ -13,13 +13,17 @@ from brach_ocp.methods.base import register
 from brach_ocp.methods.direct import (
     DirectTranscription,
     check_direct_result,
+    fixed_node_bounds,
     lagrange_matrix,
+    multiplier_from_costate,
+    refinement_ladder,
+    resimulation_error,
 )
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.forms import FORMS, MIN_SCALED_SPEED, PARAMETER_NAMES, Form, GraphForm
+from brach_ocp.model.forms import FORMS, PARAMETER_NAMES, Form
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -183,26 +187,17 @@ class CollocationTranscription(DirectTranscription):
 
     def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Variable bounds, with the boundary conditions as fixed node values."""
-        b = self.form.bounds(problem)
-        n = self.grid.intervals
-        node_low = np.tile(b["state_lower"][:, None], (1, n + 1))
-        node_high = np.tile(b["state_upper"][:, None], (1, n + 1))
-        node_low[:, 0] = node_high[:, 0] = b["initial"]
-        fixed = ~np.isnan(b["final"])
-        node_low[fixed, -1] = node_high[fixed, -1] = b["final"][fixed]
-        blocks_low = {
-            "nodes": node_low,
-            "inner": b["state_lower"][:, None],
-            "controls": b["control"][0],
-            "duration": b["duration"][0],
-        }
-        blocks_high = {
-            "nodes": node_high,
-            "inner": b["state_upper"][:, None],
-            "controls": b["control"][1],
-            "duration": b["duration"][1],
-        }
-        return self.variables.pack(blocks_low), self.variables.pack(blocks_high)
+        b = fixed_node_bounds(self.form, problem, self.grid.intervals)
+        sides = [
+            {
+                "nodes": b["nodes"][side],
+                "inner": b["states"][side],
+                "controls": b["controls"][side],
+                "duration": b["duration"][side],
+            }
+            for side in (0, 1)
+        ]
+        return self.variables.pack(sides[0]), self.variables.pack(sides[1])
 
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
         """A start on ``mesh``: the coarser solution ``coarse`` interpolated, or the cycloid."""
@@ -280,15 +275,10 @@ class CollocationTranscription(DirectTranscription):
         end, cost, lowest, indicator = (
             np.array(value) for value in self._resimulate(result.w, problem.parameters, mesh)
         )
-        end, cost, lowest = end.ravel(), cost.item(), lowest.item()
-        target = self.form.bounds(problem)["final"]
-        fixed = ~np.isnan(target)
-        miss = float(np.max(np.abs(end[fixed] - target[fixed])))
-        speed_end = max(float(end[-1]), MIN_SCALED_SPEED)
-        estimate = (abs(cost - result.cost) + miss / speed_end) / abs(result.cost)
+        estimate = resimulation_error(self.form, problem, result.cost, end.ravel(), cost.item())
         return {
             "error_estimate": estimate,
-            "lowest_speed": lowest,
+            "lowest_speed": lowest.item(),
             "indicator": np.max(indicator, axis=0),
         }
 
@@ -398,33 +388,13 @@ class CollocationTranscription(DirectTranscription):
         weights = mesh[:, None] * self.scheme.weights[None, :]
         inner = duals["collocation"][speed_row].reshape(n, d) / weights
         costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order]
-        scale = self.form.time_scale(problem) / problem.speed_scale
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
+        return multiplier_from_costate(self.form, problem, costate, speeds)
 
 
 @lru_cache(maxsize=64)
 def collocation_transcription(law: DragLaw, grid: Grid) -> CollocationTranscription:
     """The transcription for ``law`` and ``grid``, built once and reused."""
     return CollocationTranscription(FORMS[grid.form](law), grid)
-
-
-#: Steepest chord ``|y1 - y0| / (x1 - x0)`` for which ``form="auto"`` tries the graph form first.
-AUTO_GRAPH_MAX_CHORD_SLOPE = 2.0
-
-
-def preferred_forms(problem: Problem, form: str) -> tuple[str, ...]:
-    """Forms to try in order: the requested one, or for ``"auto"`` the better suited first.
-
-    The graph form cannot start from rest; a steep chord hints at a near-vertical path, for
-    which the time form goes first.
-    """
-    if form != "auto":
-        return (form,)
-    if GraphForm(problem.drag_law).unsupported(problem):
-        return ("time",)
-    steep = abs(problem.y1 - problem.y0) > AUTO_GRAPH_MAX_CHORD_SLOPE * problem.length
-    return ("time", "graph") if steep else ("graph", "time")
 
 
 @register
@@ -437,74 +407,28 @@ class Collocation:
     def solve(
         self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None
     ) -> Solution:
-        """Refine the mesh until two successive levels agree to ``accuracy``.
+        """Solve on meshes refined until the final time meets ``options.accuracy``.
 
-        Each level doubles the number of intervals and places them where the re-simulation
-        of the coarser level found the local error (:func:`refined_mesh`). The error estimate
-        of a level is the larger of its re-simulation mismatch and the change of the final
-        time from the previous level. Forms are tried in order; within a level, the first
-        whose re-simulation meets ``accuracy`` ends the level, and a form that fails is
-        dropped. Every attempt is recorded in ``stats["attempts"]``; if no level meets
-        ``accuracy``, the most accurate solution comes back ``NOT_CONVERGED``.
+        See :func:`~brach_ocp.methods.direct.refinement_ladder`; each finer level places its
+        intervals where the coarser level's re-simulation found the local error.
         """
-        attempts: list[dict] = []
-        coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
-        best, solution, intervals = None, None, options.intervals
-        finest = max(options.max_intervals, 2 * options.intervals)
-        while coarser and intervals <= finest:
-            for form in list(coarser):
-                solution = self._level(
-                    problem, options, form, intervals, coarser[form], initial_guess
-                )
-                attempts.append(_attempt_record(form, intervals, solution))
-                if not solution.success:
-                    del coarser[form]
-                    continue
-                coarser[form] = solution
-                estimate = solution.stats["error_estimate"]
-                if not options.accuracy or (
-                    "coarser" in solution.extras and estimate <= options.accuracy
-                ):
-                    return _with_attempts(solution, attempts)
-                if best is None or estimate < best.stats["error_estimate"]:
-                    best = solution
-                if solution.stats["resimulation_estimate"] <= options.accuracy:
-                    break
-            intervals *= 2
-        if best is None:
-            return _with_attempts(solution, attempts)
-        best.status = Status.NOT_CONVERGED
-        best.message = (
-            f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
-            f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
-            "intervals)"
-        )
-        return _with_attempts(best, attempts)
 
-    def _level(self, problem, options, form, intervals, coarse, initial_guess) -> Solution:
-        """Solve one level; its estimate includes the change from the ``coarse`` level."""
-        solution = self._attempt(problem, options, form, intervals, coarse, initial_guess)
-        solution.stats["resimulation_estimate"] = solution.stats.get("error_estimate", np.nan)
-        if solution.success and coarse is not None:
-            change = abs(solution.final_time - coarse.final_time) / solution.final_time
-            solution.stats["error_estimate"] = max(solution.stats["error_estimate"], change)
-            coarse.extras.pop("coarser", None)
-            solution.extras["coarser"] = coarse
-        return solution
-
-    def _attempt(self, problem, options, form, intervals, coarse, initial_guess) -> Solution:
-        """One solve of ``form`` with ``intervals``, on a mesh refined from ``coarse``."""
-        grid = Grid(form, intervals, options.degree, options.points, options.tol, options.max_iter)
-        mesh = None
-        if coarse is not None:
-            mesh = refined_mesh(
-                coarse.extras["nlp"]["mesh"],
-                coarse.extras["error_indicator"],
-                intervals,
-                options.degree + 1,
+        def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
+            grid = Grid(
+                form, intervals, options.degree, options.points, options.tol, options.max_iter
             )
-        transcription = collocation_transcription(problem.drag_law, grid)
-        return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
+            mesh = None
+            if coarse is not None:
+                mesh = refined_mesh(
+                    coarse.extras["nlp"]["mesh"],
+                    coarse.extras["error_indicator"],
+                    intervals,
+                    options.degree + 1,
+                )
+            transcription = collocation_transcription(problem.drag_law, grid)
+            return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
+
+        return refinement_ladder(problem, options, attempt, initial_guess)
 
 
 #: Share of the new intervals spread uniformly whatever the error indicator says.
@@ -526,17 +450,3 @@ def refined_mesh(mesh: np.ndarray, indicator: np.ndarray, intervals: int, order:
     new_nodes = np.interp(np.linspace(0, cumulative[-1], intervals + 1), cumulative, nodes)
     new_nodes[0], new_nodes[-1] = 0.0, 1.0
     return np.diff(new_nodes)
-
-
-def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:
-    return {
-        "form": form,
-        "intervals": intervals,
-        "status": str(solution.status),
-        "error_estimate": solution.stats.get("error_estimate", float("nan")),
-    }
-
-
-def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:
-    solution.stats["attempts"] = attempts
-    return solution

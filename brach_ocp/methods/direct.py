@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form
+from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form, preferred_forms
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Status
+from brach_ocp.solution import Solution, Status
 
 #: Relative margin within which a bound counts as active.
 _ACTIVE_MARGIN = 1e-3
@@ -136,3 +137,116 @@ def lagrange_matrix(nodes: np.ndarray, points: np.ndarray) -> np.ndarray:
             if m != j:
                 matrix[:, j] *= (points - other) / (node - other)
     return matrix
+
+
+def fixed_node_bounds(form: Form, problem: Problem, intervals: int) -> dict[str, np.ndarray]:
+    """Bounds of the node states with the boundary conditions (25) fixed, and of the rest.
+
+    Returns the ``nodes`` lower and upper bounds and the bounds of controls and duration.
+    """
+    b = form.bounds(problem)
+    low = np.tile(b["state_lower"][:, None], (1, intervals + 1))
+    high = np.tile(b["state_upper"][:, None], (1, intervals + 1))
+    low[:, 0] = high[:, 0] = b["initial"]
+    fixed = ~np.isnan(b["final"])
+    low[fixed, -1] = high[fixed, -1] = b["final"][fixed]
+    return {
+        "nodes": (low, high),
+        "states": (b["state_lower"][:, None], b["state_upper"][:, None]),
+        "controls": tuple(b["control"]),
+        "duration": tuple(b["duration"]),
+    }
+
+
+def resimulation_error(form: Form, problem: Problem, cost: float, end, resimulated_cost) -> float:
+    """Relative final-time error from re-simulating a direct solution's control.
+
+    The cost mismatch plus the miss of the fixed end values, turned into time at the final
+    speed (``Δτ = ΔX / W`` in scaled units), relative to the cost.
+    """
+    target = form.bounds(problem)["final"]
+    fixed = ~np.isnan(target)
+    miss = float(np.max(np.abs(end[fixed] - target[fixed])))
+    speed_end = max(float(end[-1]), MIN_SCALED_SPEED)
+    return (abs(resimulated_cost - cost) + miss / speed_end) / abs(cost)
+
+
+def multiplier_from_costate(form: Form, problem: Problem, costate, speeds) -> np.ndarray:
+    """``λ = -p_v / v`` (model.md) from the scaled speed costate ``∂J/∂W``."""
+    scale = form.time_scale(problem) / problem.speed_scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
+
+
+Attempt = Callable[[str, int, "Solution | None"], "Solution"]
+
+
+def refinement_ladder(
+    problem: Problem, options: Any, attempt: Attempt, initial_guess: Solution | None
+) -> Solution:
+    """Refine until two successive levels agree to ``options.accuracy``.
+
+    ``attempt(form, intervals, coarse)`` solves one level (``coarse``: the previous level of
+    that form, or None). Each level doubles the intervals. Its error estimate is the larger of
+    its re-simulation mismatch and the change of the final time from the previous level.
+    Forms (``preferred_forms``) are tried in order; within a level, the first whose
+    re-simulation meets ``accuracy`` ends the level; a form that fails is dropped. Every attempt
+    is recorded in ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate
+    solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success.
+    """
+    attempts: list[dict] = []
+    coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
+    best, solution, intervals = None, None, options.intervals
+    finest = max(options.max_intervals, 2 * options.intervals)
+    while coarser and intervals <= finest:
+        for form in list(coarser):
+            solution = _level(attempt, form, intervals, coarser[form])
+            attempts.append(_attempt_record(form, intervals, solution))
+            if not solution.success:
+                del coarser[form]
+                continue
+            coarser[form] = solution
+            estimate = solution.stats["error_estimate"]
+            if not options.accuracy or (
+                "coarser" in solution.extras and estimate <= options.accuracy
+            ):
+                return _with_attempts(solution, attempts)
+            if best is None or estimate < best.stats["error_estimate"]:
+                best = solution
+            if solution.stats["resimulation_estimate"] <= options.accuracy:
+                break
+        intervals *= 2
+    if best is None:
+        return _with_attempts(solution, attempts)
+    best.status = Status.NOT_CONVERGED
+    best.message = (
+        f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
+        f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} intervals)"
+    )
+    return _with_attempts(best, attempts)
+
+
+def _level(attempt: Attempt, form: str, intervals: int, coarse: Solution | None) -> Solution:
+    """Solve one level; its estimate includes the change from the ``coarse`` level."""
+    solution = attempt(form, intervals, coarse)
+    solution.stats["resimulation_estimate"] = solution.stats.get("error_estimate", np.nan)
+    if solution.success and coarse is not None:
+        change = abs(solution.final_time - coarse.final_time) / solution.final_time
+        solution.stats["error_estimate"] = max(solution.stats["error_estimate"], change)
+        coarse.extras.pop("coarser", None)
+        solution.extras["coarser"] = coarse
+    return solution
+
+
+def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:
+    return {
+        "form": form,
+        "intervals": intervals,
+        "status": str(solution.status),
+        "error_estimate": solution.stats.get("error_estimate", float("nan")),
+    }
+
+
+def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:
+    solution.stats["attempts"] = attempts
+    return solution

@@ -1,1 +1,353 @@
-"""Placeholder: this method is being written."""
+"""Direct multiple shooting of either form: one CasADi integrator per interval, solved by Ipopt.
+
+The scaled interval ``τ ∈ [0, 1]`` is cut into ``N`` equal intervals. On interval ``k`` the
+states start from the node value ``X_k`` and are integrated over the interval-local time
+``s = (τ - τ_k) N ∈ [0, 1]`` (the DAE time ``t``), with the control either constant or linear
+between its values at the nodes; the running cost (the flight-time integrand (16), scaled) is
+the integrator's quadrature. Continuity ``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its
+multipliers estimate the costates (model.md: ``p_v = -λ v``).
+
+The solved control is re-simulated from the initial state (:mod:`resimulation`) to verify the
+path (``v > 0`` everywhere) and estimate the final-time error; the grid is doubled until the
+estimate meets ``accuracy``, as for collocation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.base import register
+from brach_ocp.methods.direct import (
+    DirectTranscription,
+    NlpResult,
+    check_direct_result,
+    fixed_node_bounds,
+    multiplier_from_costate,
+    refinement_ladder,
+    resimulation_error,
+)
+from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.options import bounded
+from brach_ocp.methods.resimulation import interval_resimulator
+from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.forms import FORMS, PARAMETER_NAMES, Form
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status, failure
+
+
+@dataclass(frozen=True)
+class MultipleShootingOptions:
+    """Options of ``method="multiple_shooting"``.
+
+    Attributes
+    ----------
+    intervals : int
+        Number of shooting intervals ``N`` to start from (uniform in ``x``, or in scaled time).
+    form : {"auto", "graph", "time"}
+        The paper's graph form ``y(x)``, the time-domain form, or ``"auto"`` (as for
+        collocation: the better suited form first, the other one if it fails).
+    integrator : {"rk", "cvodes"}
+        Fixed-step classical Runge-Kutta (order 4) or SUNDIALS CVODES (BDF, adaptive).
+    steps : int
+        Runge-Kutta steps per interval (``integrator="rk"`` only).
+    control : {"linear", "constant"}
+        Control parameterisation: continuous piecewise linear (values at the nodes) or
+        piecewise constant (one value per interval).
+    abstol, reltol : float
+        CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
+    tol : float
+        Ipopt tolerance.
+    max_iter : int
+        Ipopt iteration limit.
+    accuracy : float
+        Relative tolerance on the final time. The error of integrating the solved control is
+        estimated by re-simulating it; the grid is doubled until the estimate meets it (``0``
+        accepts the first grid). The control-parameterisation error (``O(h²)`` for constant,
+        ``O(h⁴)`` for linear control) is not part of the estimate.
+    max_intervals : int
+        Finest grid the refinement may use.
+    """
+
+    intervals: int = bounded(30, 1, 5000)
+    form: Literal["auto", "graph", "time"] = "auto"
+    integrator: Literal["rk", "cvodes"] = "rk"
+    steps: int = bounded(2, 1, 1000)
+    control: Literal["linear", "constant"] = "linear"
+    abstol: float = bounded(1e-12, 1e-16, 1e-2)
+    reltol: float = bounded(1e-12, 1e-16, 1e-2)
+    tol: float = bounded(1e-10, 1e-14, 1e-2)
+    max_iter: int = bounded(500, 1, 100000)
+    accuracy: float = bounded(1e-8, 0.0, 1.0)
+    max_intervals: int = bounded(480, 1, 20000)
+
+
+@dataclass(frozen=True)
+class ShootingGrid:
+    """What a built multiple-shooting NLP depends on: form, grid, integrator, Ipopt settings."""
+
+    form: str
+    intervals: int
+    integrator: str
+    steps: int
+    control: str
+    abstol: float
+    reltol: float
+    tol: float
+    max_iter: int
+
+    @classmethod
+    def of(cls, options: MultipleShootingOptions, form: str, intervals: int) -> ShootingGrid:
+        """The grid of ``options`` for one form and number of intervals."""
+        shared = ("integrator", "steps", "control", "abstol", "reltol", "tol", "max_iter")
+        return cls(form, intervals, **{name: getattr(options, name) for name in shared})
+
+    @property
+    def roots(self) -> np.ndarray:
+        """Interval-local positions of the control knots: both ends, or the midpoint."""
+        return np.array([0.0, 1.0]) if self.control == "linear" else np.array([0.5])
+
+
+def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
+    """Flow of one interval: ``(x0 = X_k, p = [U knots, T, problem p]) -> (xf, qf)``.
+
+    The DAE time ``s ∈ [0, 1]`` is the interval-local time; ``dX/ds = h dX/dτ`` and the
+    quadrature ``qf`` is the interval's share of the scaled cost ``J`` (16), ``h = 1/N``.
+    The Runge-Kutta flow is built from plain operations (``simplify``) and expanded to SX, so
+    that the NLP is one SX graph; CVODES stays a black box with its own sensitivities.
+    """
+    h = 1.0 / grid.intervals
+    knots = ca.SX.sym("U", len(grid.roots))
+    states, clock = ca.SX.sym("X", form.n_states), ca.SX.sym("s")
+    duration, parameters = ca.SX.sym("T"), ca.SX.sym("p", len(PARAMETER_NAMES))
+    control = knots[0] + clock * (knots[-1] - knots[0])
+    rate, running = form.dynamics()(states, control, duration, parameters)
+    dae = {
+        "x": states,
+        "t": clock,
+        "p": ca.vertcat(knots, duration, parameters),
+        "ode": h * rate,
+        "quad": h * running,
+    }
+    name = f"shoot_{form.name}_{form.law.name}"
+    if grid.integrator == "rk":
+        rk = {"number_of_finite_elements": grid.steps, "simplify": True}
+        return ca.integrator(name, "rk", dae, 0, 1, rk).expand()
+    # Without quad_err_con CVODES leaves the quadrature out of its error test (inaccurate cost).
+    cvodes = {"abstol": grid.abstol, "reltol": grid.reltol, "quad_err_con": True}
+    return ca.integrator(name, "cvodes", dae, 0, 1, cvodes)
+
+
+class MultipleShootingTranscription(DirectTranscription):
+    """The multiple-shooting NLP of one form and grid; parameters ``p`` carry the problem data.
+
+    Variables: the states at the ``N + 1`` nodes, the control knots (``N + 1`` node values for
+    linear control, ``N`` interval values for constant control) and the scaled duration ``T``.
+    Constraints: continuity of the states at the ``N`` interval ends.
+    """
+
+    def __init__(self, form: Form, grid: ShootingGrid) -> None:
+        self.form, self.grid = form, grid
+        n = grid.intervals
+        symbol = ca.SX.sym if grid.integrator == "rk" else ca.MX.sym  # CVODES needs MX
+        n_knots = n + 1 if grid.control == "linear" else n
+        variables = self.variables = Layout()
+        nodes = variables.add_expression("nodes", symbol("nodes", form.n_states, n + 1))
+        controls = variables.add_expression("controls", symbol("controls", 1, n_knots))
+        duration = variables.add_expression("duration", symbol("duration", 1, 1))
+        parameters = symbol("p", len(PARAMETER_NAMES))
+        self._flow = interval_integrator(form, grid).map(n)
+        ends, running = self._shoot(nodes, controls, duration, parameters)
+        self.constraints = Layout()
+        self.constraints.add_expression("continuity", nodes[:, 1:] - ends)
+        free_time = duration if form.free_time else 0
+        self._finish(ca.sum2(running) + free_time, parameters, grid.tol, grid.max_iter)
+        widths = ca.DM.ones(1, n) / n
+        end, pieces, lowest = interval_resimulator(form, grid.roots).mapaccum(n)(
+            nodes[:, 0], self._knots(controls), duration, parameters, widths
+        )
+        self._resimulate = ca.Function(
+            "resimulate",
+            [self.variables.vector, parameters],
+            [end[:, -1], ca.sum2(pieces) + free_time, ca.mmin(lowest)],
+        )
+
+    def _knots(self, controls):
+        """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""
+        if self.grid.control == "constant":
+            return controls
+        return ca.vertcat(controls[:, :-1], controls[:, 1:])
+
+    def _shoot(self, nodes, controls, duration, parameters):
+        """End states and cost shares of all intervals (symbolic or numeric)."""
+        n = self.grid.intervals
+        inputs = ca.vertcat(
+            self._knots(controls), ca.repmat(duration, 1, n), ca.repmat(parameters, 1, n)
+        )
+        result = self._flow(x0=nodes[:, :n], p=inputs)
+        return result["xf"], result["qf"]
+
+    @property
+    def tau_controls(self) -> np.ndarray:
+        """Scaled positions of the control knots: the nodes, or the interval midpoints."""
+        n = self.grid.intervals
+        if self.grid.control == "linear":
+            return np.linspace(0, 1, n + 1)
+        return (np.arange(n) + 0.5) / n
+
+    def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+        """Variable bounds, with the boundary conditions as fixed node values."""
+        b = fixed_node_bounds(self.form, problem, self.grid.intervals)
+        sides = [
+            {
+                "nodes": b["nodes"][side],
+                "controls": b["controls"][side],
+                "duration": b["duration"][side],
+            }
+            for side in (0, 1)
+        ]
+        return self.variables.pack(sides[0]), self.variables.pack(sides[1])
+
+    def initial_guess(self, problem: Problem) -> np.ndarray:
+        """The frictionless cycloid at the nodes and control knots (one cycloid solve)."""
+        n = self.grid.intervals
+        tau = np.concatenate([np.linspace(0, 1, n + 1), self.tau_controls])
+        states, controls, duration = self.form.guess(problem, tau)
+        blocks = {"nodes": states[:, : n + 1], "controls": controls[:, n + 1 :]}
+        return self.variables.pack({**blocks, "duration": duration})
+
+    def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
+        """Solve for ``problem``, warm-started from ``warm`` when it came from this grid."""
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        lower, upper = self.bounds(problem)
+        nlp_start = warm.extras.get("nlp") if warm is not None else None
+        if nlp_start is not None and nlp_start["key"] == self.key:
+            result = self.run(
+                problem, lower, upper, nlp_start["w"], (nlp_start["lam_w"], nlp_start["lam_g"])
+            )
+        else:
+            result = self.run(problem, lower, upper, self.initial_guess(problem))
+        return self._solution(problem, method, result)
+
+    @property
+    def key(self) -> tuple:
+        """Identity of this transcription (form, law and grid)."""
+        return ("multiple_shooting", self.form.name, self.form.law.name, self.grid)
+
+    def error_estimate(self, problem: Problem, result: NlpResult) -> tuple[float, float]:
+        """Relative final-time error estimate and lowest re-simulated scaled speed.
+
+        As for collocation: the cost mismatch of the re-simulated control plus the miss of the
+        fixed end values, turned into time at the final speed.
+        """
+        end, cost, lowest = (
+            np.array(v).ravel() for v in self._resimulate(result.w, problem.parameters)
+        )
+        estimate = resimulation_error(self.form, problem, result.cost, end, float(cost[0]))
+        return estimate, float(lowest[0])
+
+    def _solution(self, problem: Problem, method: str, result: NlpResult) -> Solution:
+        blocks = self.variables.unpack(result.w)
+        free_speeds = blocks["nodes"][-1, 1:]  # the fixed initial speed may be v0 = 0
+        status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
+        estimate, lowest = self.error_estimate(problem, result)
+        if status is Status.SOLVED and not lowest > 0:
+            status = Status.VERIFICATION_FAILED
+            message = "re-simulating the solved control, the speed reaches zero on the path"
+        samples = self._samples(problem, blocks)
+        samples["lam"] = self._multiplier(problem, result, samples["v"])
+        grid = self.grid
+        return Solution(
+            problem=problem,
+            method=method,
+            status=status,
+            message=message,
+            final_time=result.cost * self.form.time_scale(problem),
+            stats={
+                **result.stats,
+                "error_estimate": estimate,
+                "form": self.form.name,
+                "intervals": grid.intervals,
+                "integrator": grid.integrator,
+                "steps": grid.steps if grid.integrator == "rk" else None,
+                "control": grid.control,
+            },
+            extras={
+                "nlp": {
+                    "key": self.key,
+                    "w": result.w,
+                    "lam_w": result.lam_w,
+                    "lam_g": result.lam_g,
+                }
+            },
+            **samples,
+        )
+
+    def _samples(self, problem: Problem, blocks) -> dict[str, np.ndarray]:
+        """Physical samples at the nodes; ``t`` from the interval quadratures in the graph form.
+
+        With constant control, the slope at a node is that of the interval starting there.
+        """
+        tau = np.linspace(0, 1, self.grid.intervals + 1)
+        duration = float(blocks["duration"][0, 0])
+        controls = node_controls = blocks["controls"]
+        if self.grid.control == "constant":
+            node_controls = np.hstack([controls, controls[:, -1:]])
+        physical = self.form.unscale(problem, tau, blocks["nodes"], node_controls, duration)
+        if "t" not in physical:
+            shares = self._shoot(blocks["nodes"], controls, duration, problem.parameters)[1]
+            times = np.array(shares).ravel() * self.form.time_scale(problem)
+            physical["t"] = np.concatenate([[0.0], np.cumsum(times)])
+        physical.pop("theta", None)
+        return physical
+
+    def _multiplier(self, problem: Problem, result: NlpResult, speeds: np.ndarray) -> np.ndarray:
+        """``λ = -p_v / v`` at the nodes from the continuity multipliers (model.md).
+
+        With continuity written ``X_{k+1} - Φ_k = 0``, the scaled costate at node ``k + 1`` is
+        minus its multiplier, and at the fixed initial node minus the bound multiplier. The end
+        speed is free, so ``p_v(x1) = 0`` (the natural condition (25), ``λ(x1) = 0``).
+        """
+        speed_row = self.form.n_states - 1
+        initial = -self.variables.unpack(result.lam_w)["nodes"][speed_row, :1]
+        following = -self.constraints.unpack(result.lam_g)["continuity"][speed_row]
+        return multiplier_from_costate(
+            self.form, problem, np.concatenate([initial, following]), speeds
+        )
+
+
+@lru_cache(maxsize=64)
+def multiple_shooting_transcription(
+    law: DragLaw, grid: ShootingGrid
+) -> MultipleShootingTranscription:
+    """The transcription for ``law`` and ``grid``, built once and reused."""
+    return MultipleShootingTranscription(FORMS[grid.form](law), grid)
+
+
+@register
+class MultipleShooting:
+    """``method="multiple_shooting"``: direct multiple shooting solved by Ipopt, verified."""
+
+    name = "multiple_shooting"
+    Options = MultipleShootingOptions
+
+    def solve(
+        self, problem: Problem, options: MultipleShootingOptions, initial_guess: Solution | None
+    ) -> Solution:
+        """Solve on grids doubled until the final time meets ``options.accuracy``.
+
+        See :func:`~brach_ocp.methods.direct.refinement_ladder` (uniform grids here).
+        """
+
+        def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
+            grid = ShootingGrid.of(options, form, intervals)
+            transcription = multiple_shooting_transcription(problem.drag_law, grid)
+            return transcription.solve(problem, self.name, initial_guess)
+
+        return refinement_ladder(problem, options, attempt, initial_guess)

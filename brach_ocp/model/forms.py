@@ -183,3 +183,21 @@ class TimeForm(Form):
 
 
 FORMS: dict[str, type[Form]] = {"graph": GraphForm, "time": TimeForm}
+
+
+#: Steepest chord ``|y1 - y0| / (x1 - x0)`` for which ``form="auto"`` tries the graph form first.
+AUTO_GRAPH_MAX_CHORD_SLOPE = 2.0
+
+
+def preferred_forms(problem: Problem, form: str) -> tuple[str, ...]:
+    """Forms to try in order: the requested one, or for ``"auto"`` the better suited first.
+
+    The graph form cannot start from rest; a steep chord hints at a near-vertical path, for
+    which the time form goes first.
+    """
+    if form != "auto":
+        return (form,)
+    if GraphForm(problem.drag_law).unsupported(problem):
+        return ("time",)
+    steep = abs(problem.y1 - problem.y0) > AUTO_GRAPH_MAX_CHORD_SLOPE * problem.length
+    return ("time", "graph") if steep else ("graph", "time")
