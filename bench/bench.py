@@ -10,12 +10,14 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
 import brach_ocp as bo
 from brach_ocp.methods.collocation import CollocationOptions, CollocationTranscription
 from brach_ocp.model.forms import GraphForm
+from brach_ocp.model.space import random_problem
 
 REPEATS = 50
 
@@ -45,9 +47,7 @@ def bench_direct() -> None:
     for label, accuracy in (("one NLP solve, accuracy=0", 0.0), ("default accuracy 1e-8", 1e-8)):
         previous = bo.solve(problem, "collocation", accuracy=accuracy)
         times = [
-            timed(
-                lambda: bo.solve(problem, "collocation", initial_guess=previous, accuracy=accuracy)
-            )  # noqa: B023
+            timed(partial(bo.solve, problem, "collocation", previous, accuracy=accuracy))
             for _ in range(REPEATS)
         ]
         row(
@@ -76,7 +76,52 @@ def bench_direct() -> None:
     )
 
 
-SECTIONS = {"direct": bench_direct}
+ROBUST_SAMPLE = 200
+AGREEMENT = 1e-6  # a success that disagrees with a second method by more is wrong
+
+
+def second_opinion(problem: bo.Problem, solution: bo.Solution) -> bo.Solution:
+    """The other form, or the same form at one degree higher where the other cannot."""
+    other = "graph" if solution.stats["form"] == "time" else "time"
+    second = bo.solve(problem, "collocation", form=other)
+    if second.success:
+        return second
+    return bo.solve(
+        problem, "collocation", form=solution.stats["form"], degree=solution.stats["degree"] + 1
+    )
+
+
+def bench_robust() -> None:
+    """Issue 6: a fixed random sample of the problem space, every result checked."""
+    rng = np.random.default_rng(20261213)
+    solved = infeasible = failed = wrong = unconfirmed = 0
+    times = []
+    for _ in range(ROBUST_SAMPLE):
+        problem = random_problem(rng)
+        start = time.perf_counter()
+        solution = bo.solve(problem, "collocation")
+        times.append(time.perf_counter() - start)
+        if solution.status in (bo.Status.INFEASIBLE_ENERGY, bo.Status.INFEASIBLE_DRAG):
+            infeasible += 1
+        elif not solution.success:
+            failed += 1
+        else:
+            solved += 1
+            second = second_opinion(problem, solution)
+            if not second.success:
+                unconfirmed += 1
+            elif abs(second.final_time / solution.final_time - 1) > AGREEMENT:
+                wrong += 1
+    row("random problems: solved and verified", solved / ROBUST_SAMPLE, "fraction", "")
+    row("random problems: reported infeasible (energy)", infeasible / ROBUST_SAMPLE, "fraction", "")
+    row("random problems: other clear failures", failed / ROBUST_SAMPLE, "fraction", "")
+    row("random problems: wrong successes (vs second method)", wrong, "count", "== 0")
+    row("random problems: successes no second method confirmed", unconfirmed, "count", "")
+    row("random problems: median solve time", statistics.median(times) * 1e3, "ms", "")
+    row("random problems: 95th percentile solve time", np.percentile(times, 95) * 1e3, "ms", "")
+
+
+SECTIONS = {"direct": bench_direct, "robust": bench_robust}
 
 
 def main(names: list[str]) -> None:

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from problem_space import random_problem
 from references import paper_problem
 
 import brach_ocp as bo
+from brach_ocp.model.space import random_problem
 
 AGREEMENT_TOL = 1e-6  # issue 6: a verified success against a second method, relative
 BOUNDARY_TOL = 1e-9  # relative to the length scale: end heights of a success

@@ -1,10 +1,15 @@
-"""The problem space of issue 6: end points, v0 in [0, 500] m/s, g, three laws, c over 6 decades."""
+"""A sampler of the problem space the package is tested on (issue 6).
+
+End points 10 m to 50 km apart, targets below or above the start (below the energy height),
+v0 in [0, 500] m/s (one in ten from rest), g in [1, 25] m/s², no drag or one of the three
+laws with c spread log-uniformly over six decades.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from brach_ocp import Problem
+from brach_ocp.model.problem import Problem
 
 #: Per law, the decades of c sampled (six orders of magnitude each).
 COEFFICIENT_DECADES = {"constant": (-4, 2), "linear": (-6, 0), "quadratic": (-8, -2)}
