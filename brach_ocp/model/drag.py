@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as ca
 
@@ -78,8 +78,11 @@ DRAG_LAWS: dict[str, DragLaw] = {
 }
 
 
+@lru_cache(maxsize=64)
 def custom_drag_law(function: Callable, name: str = "custom") -> DragLaw:
     """Wrap a user function ``r(v)`` or ``r(v, c)`` written with CasADi operations.
+
+    The same function always gives the same law, so solvers built for it are reused.
 
     Parameters
     ----------

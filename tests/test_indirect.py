@@ -1,0 +1,234 @@
+"""``method="indirect"``: shooting of system (24)-(25), checked against the cycloid, against
+direct collocation and against its own first integrals."""
+
+from __future__ import annotations
+
+import re
+from functools import cache
+
+import numpy as np
+import pytest
+
+import brach_ocp as bo
+from brach_ocp.model.cycloid import solve_cycloid
+
+#: Frictionless paper case: final time against the closed-form cycloid (relative).
+CYCLOID_TIME_RTOL = 1e-9
+#: Frictionless paper case: λ(x) against the exact cycloid λ (relative to max |λ|).
+CYCLOID_LAMBDA_RTOL = 1e-8
+#: Frictionless paper case: y(x) against the cycloid, in m.
+CYCLOID_PATH_ATOL = 1e-6
+#: Indirect against collocation: final time (relative).
+TIME_RTOL = 1e-9
+#: Indirect against collocation: y(x) on the collocation abscissas, in m.
+PATH_ATOL = 0.01
+#: Collocation costate estimate against the indirect λ(x) (max norm, relative to max |λ|).
+LAMBDA_RTOL = 1e-3
+#: Largest relative drift of the first integrals C and H along an indirect path.
+DRIFT_TOL = 1e-8
+#: Strong-drag case: indirect against collocation, final time (relative).
+STRONG_TIME_RTOL = 1e-8
+#: Two solves of one problem by different shooting variants or starts (relative).
+SELF_RTOL = 1e-10
+#: Max norm of the scaled shooting residuals of an accepted solution (10 x Newton's tol).
+RESIDUAL_ATOL = 1e-9
+#: Newton iterations of a solve warm-started from the neighbouring coefficient.
+WARM_MAX_ITERATIONS = 5
+
+#: The reference direct solution: the default Legendre collocation on a finer first grid.
+COLLOCATION = {"intervals": 40}
+#: Each drag law of section 5 at three coefficients.
+CASES = [
+    ("constant", 1.0),
+    ("constant", 2.0),
+    ("constant", 5.0),
+    ("linear", 0.005),
+    ("linear", 0.01),
+    ("linear", 0.025),
+    ("quadratic", 2.5e-5),
+    ("quadratic", 5e-5),
+    ("quadratic", 1.25e-4),
+]
+#: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
+STRONG = ("quadratic", 2e-3)
+#: A level start with no multiplier: what one would try without any knowledge.
+NAIVE_GUESS = (0.0, 0.0)
+#: A start no Newton iteration recovers from.
+ABSURD_GUESS = (40.0, -1.0)
+
+
+def user_law(v):
+    """A user drag law (linear plus quadratic), written with CasADi-compatible operations."""
+    return 1e-3 * v + 2e-5 * v**2
+
+
+def hermite(x_query, x, y, dy):
+    """Cubic Hermite interpolation of ``y(x)`` with slopes ``dy``."""
+    k = np.clip(np.searchsorted(x, x_query) - 1, 0, len(x) - 2)
+    h = x[k + 1] - x[k]
+    s = (x_query - x[k]) / h
+    return (
+        (2 * s**3 - 3 * s**2 + 1) * y[k]
+        + (s**3 - 2 * s**2 + s) * h * dy[k]
+        + (-2 * s**3 + 3 * s**2) * y[k + 1]
+        + (s**3 - s**2) * h * dy[k + 1]
+    )
+
+
+@cache
+def solved(drag, c):
+    """Indirect and collocation solutions of the paper case (computed once per module)."""
+    problem = bo.Problem.paper(drag=drag, c=c)
+    return bo.solve(problem, "indirect"), bo.solve(problem, "collocation", **COLLOCATION)
+
+
+def relative(a, b):
+    return abs(a - b) / abs(b)
+
+
+def test_frictionless_paper_case_is_the_cycloid():
+    problem = bo.Problem.paper()
+    solution = bo.solve(problem, "indirect")
+    cycloid = solve_cycloid(problem)
+    exact = cycloid.sample(solution.x)
+    assert solution.success, solution.message
+    assert relative(solution.final_time, cycloid.final_time) < CYCLOID_TIME_RTOL
+    assert np.max(np.abs(solution.y - exact["y"])) < CYCLOID_PATH_ATOL
+    lam_error = np.max(np.abs(solution.lam - exact["lam"])) / np.max(np.abs(exact["lam"]))
+    assert lam_error < CYCLOID_LAMBDA_RTOL
+    assert solution.t[0] == 0.0 and solution.t[-1] == solution.final_time
+    assert max(solution.extras["first_integral_drift"].values()) < DRIFT_TOL
+
+
+@pytest.mark.parametrize(("drag", "c"), CASES)
+def test_final_time_agrees_with_collocation(drag, c):
+    indirect, collocation = solved(drag, c)
+    assert indirect.success, indirect.message
+    assert collocation.success, collocation.message
+    assert relative(indirect.final_time, collocation.final_time) < TIME_RTOL
+
+
+@pytest.mark.parametrize(("drag", "c"), CASES)
+def test_path_agrees_with_collocation(drag, c):
+    indirect, collocation = solved(drag, c)
+    y = hermite(collocation.x, indirect.x, indirect.y, indirect.slope)
+    assert np.max(np.abs(y - collocation.y)) < PATH_ATOL
+
+
+@pytest.mark.parametrize(("drag", "c"), CASES)
+def test_collocation_costate_matches_lambda(drag, c):
+    indirect, collocation = solved(drag, c)
+    lam = np.interp(collocation.x, indirect.x, indirect.lam)
+    error = np.max(np.abs(collocation.lam - lam)) / np.max(np.abs(indirect.lam))
+    assert error < LAMBDA_RTOL
+
+
+@pytest.mark.parametrize(("drag", "c"), CASES)
+def test_first_integrals_are_conserved(drag, c):
+    indirect, _ = solved(drag, c)
+    drift = indirect.extras["first_integral_drift"]
+    assert set(drift) == {"C", "H"}
+    assert max(drift.values()) < DRIFT_TOL
+    assert np.max(np.abs(indirect.extras["residual"])) <= RESIDUAL_ATOL
+    assert np.min(indirect.v) > 0
+
+
+def test_user_supplied_law():
+    problem = bo.Problem.paper(drag=user_law)
+    indirect = bo.solve(problem, "indirect")
+    collocation = bo.solve(problem, "collocation", **COLLOCATION)
+    assert indirect.success, indirect.message
+    assert relative(indirect.final_time, collocation.final_time) < TIME_RTOL
+    assert max(indirect.extras["first_integral_drift"].values()) < DRIFT_TOL
+    # the law ignores c: the continuation scales the whole law from zero instead
+    assert indirect.extras["continuation"]["parameter"] == "sigma"
+
+
+def test_strong_drag_defeats_naive_single_shooting_but_not_the_default():
+    problem = bo.Problem.paper(drag=STRONG[0], c=STRONG[1])
+    naive = bo.solve(problem, "indirect", start="guess", guess=NAIVE_GUESS, variant="single")
+    assert not naive.success
+    indirect = bo.solve(problem, "indirect")
+    collocation = bo.solve(problem, "collocation", **COLLOCATION)
+    assert indirect.success, indirect.message
+    assert relative(indirect.final_time, collocation.final_time) < STRONG_TIME_RTOL
+    assert max(indirect.extras["first_integral_drift"].values()) < DRIFT_TOL
+    assert np.min(indirect.v) > 0
+
+
+def test_multiple_shooting_agrees_with_single_shooting():
+    problem = bo.Problem.paper(drag="linear", c=0.01)
+    single = bo.solve(problem, "indirect", variant="single")
+    multiple = bo.solve(problem, "indirect", variant="multiple", segments=6)
+    assert single.success and multiple.success, (single.message, multiple.message)
+    assert single.stats["segments"] == 1 and multiple.stats["segments"] == 6
+    assert relative(multiple.final_time, single.final_time) < SELF_RTOL
+    assert max(multiple.extras["first_integral_drift"].values()) < DRIFT_TOL
+
+
+def test_starts_from_a_direct_solution_and_from_a_neighbour():
+    problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    direct = bo.solve(problem, "collocation")
+    from_direct = bo.solve(problem, "indirect", initial_guess=direct, start="direct")
+    neighbour = bo.solve(problem.with_(c=4.5e-5), "indirect")
+    warm = bo.solve(problem, "indirect", initial_guess=neighbour)
+    cold = bo.solve(problem, "indirect", start="continuation")
+    for solution in (from_direct, warm, cold):
+        assert solution.success, solution.message
+        assert relative(solution.final_time, cold.final_time) < SELF_RTOL
+    assert from_direct.stats["start"] == "solution"
+    assert warm.stats["start"] == "solution"
+    assert warm.iterations <= WARM_MAX_ITERATIONS
+    assert cold.extras["continuation"]["accepted"][-1] == problem.c
+
+
+def test_explicit_guess_near_the_solution_converges():
+    problem = bo.Problem.paper(drag="linear", c=0.01)
+    reference, _ = solved("linear", 0.01)
+    guess = (reference.slope[0] * 1.05, reference.lam[0] * 0.95)
+    solution = bo.solve(problem, "indirect", start="guess", guess=guess)
+    assert solution.success, solution.message
+    assert relative(solution.final_time, reference.final_time) < SELF_RTOL
+
+
+def test_absurd_guess_without_continuation_fails_with_a_message():
+    problem = bo.Problem.paper(drag="linear", c=0.01)
+    solution = bo.solve(problem, "indirect", start="guess", guess=ABSURD_GUESS, variant="single")
+    assert not solution.success
+    assert solution.status is bo.Status.NOT_CONVERGED
+    assert re.search(r"did not converge: single from guess: integration failed", solution.message)
+
+
+def test_newton_out_of_iterations_reports_its_residual():
+    problem = bo.Problem.paper(drag="linear", c=0.01)
+    solution = bo.solve(
+        problem, "indirect", start="guess", guess=NAIVE_GUESS, variant="single", max_iter=1
+    )
+    assert solution.status is bo.Status.NOT_CONVERGED
+    assert re.search(r"did not converge: .*max_iteration_reached", solution.message)
+    assert RESIDUAL_ATOL < solution.extras["residual_norm"] < np.inf
+
+
+def test_zero_initial_speed_is_reported_not_raised():
+    solution = bo.solve(bo.Problem.benchmark(), "indirect")
+    assert solution.status is bo.Status.VERTICAL_TANGENT
+    assert re.search(r"needs v0 > 0", solution.message)
+
+
+@pytest.mark.parametrize(
+    ("options", "error", "match"),
+    [
+        ({"variant": "double"}, ValueError, r"option 'variant'.*'single'"),
+        ({"segments": 1}, ValueError, r"option 'segments'.*\[2, 256\]"),
+        ({"start": "guess"}, ValueError, r"start='guess' needs guess"),
+        ({"guess": (1.0,)}, ValueError, r"option 'guess'.*two finite numbers"),
+        ({"guess": (float("nan"), 0.0)}, ValueError, r"option 'guess'.*two finite numbers"),
+        ({"guess": "steep"}, ValueError, r"option 'guess'"),
+        ({"tol": 0.0}, ValueError, r"option 'tol'"),
+        ({"max_iter": 2.5}, TypeError, r"option 'max_iter'.*integer"),
+        ({"shots": 3}, TypeError, r"option 'shots': unknown"),
+    ],
+)
+def test_bad_options_raise(options, error, match):
+    with pytest.raises(error, match=match):
+        bo.solve(bo.Problem.paper(), "indirect", **options)
