@@ -76,6 +76,40 @@ def bench_direct() -> None:
     )
 
 
+def bench_indirect() -> None:
+    """Issue 3: indirect solves warm-started from the previous coefficient of a sweep."""
+    for law, coefficients in (
+        ("linear", np.linspace(0.005, 0.025, 11)),
+        ("quadratic", np.linspace(2.5e-5, 1.25e-4, 11)),
+    ):
+        previous = bo.solve(bo.Problem.paper(drag=law, c=float(coefficients[0])), "indirect")
+        times = []
+        for c in coefficients[1:]:
+            problem = bo.Problem.paper(drag=law, c=float(c))
+            start = time.perf_counter()
+            previous = bo.solve(problem, "indirect", initial_guess=previous)
+            times.append(time.perf_counter() - start)
+        row(
+            f"indirect solve warm-started from previous c ({law}), median",
+            statistics.median(times) * 1e3,
+            "ms",
+            "<= 20",
+        )
+
+
+def bench_spline() -> None:
+    """Issue 3: the paper's spline method with n = 20 (reported)."""
+    problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    bo.solve(problem, "spline", n=20)
+    times = [timed(partial(bo.solve, problem, "spline", n=20)) for _ in range(5)]
+    row(
+        "spline method n = 20, cold solve (solver built), median",
+        statistics.median(times) * 1e3,
+        "ms",
+        "(reported)",
+    )
+
+
 ROBUST_SAMPLE = 200
 AGREEMENT = 1e-6  # a success that disagrees with a second method by more is wrong
 
@@ -121,7 +155,12 @@ def bench_robust() -> None:
     row("random problems: 95th percentile solve time", np.percentile(times, 95) * 1e3, "ms", "")
 
 
-SECTIONS = {"direct": bench_direct, "robust": bench_robust}
+SECTIONS = {
+    "direct": bench_direct,
+    "indirect": bench_indirect,
+    "spline": bench_spline,
+    "robust": bench_robust,
+}
 
 
 def main(names: list[str]) -> None:
