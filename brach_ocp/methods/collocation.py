@@ -11,6 +11,7 @@ import numpy as np
 
 from brach_ocp.methods.base import register
 from brach_ocp.methods.direct import (
+    DirectOptions,
     DirectTranscription,
     check_direct_result,
     fixed_node_bounds,
@@ -29,40 +30,23 @@ from brach_ocp.solution import Solution, Status, failure
 
 
 @dataclass(frozen=True)
-class CollocationOptions:
-    """Options of ``method="collocation"``.
+class CollocationOptions(DirectOptions):
+    """Options of ``method="collocation"``: those of :class:`DirectOptions` and
 
     Attributes
     ----------
     intervals : int
-        Number of mesh intervals ``N`` to start from (uniform in ``x``, or in scaled time).
+        Number of mesh intervals ``N`` of the first level (uniform in ``x``, or in scaled
+        time); finer levels place theirs where the local error is (:func:`refined_mesh`).
     degree : int
         Collocation polynomial degree, 1 to 9.
     points : {"legendre", "radau"}
         Collocation points.
-    form : {"auto", "graph", "time"}
-        The paper's graph form ``y(x)``, the time-domain form, or ``"auto"``: the graph form
-        where the path is a graph with moderate slopes and ``v0 > 0``, else the time form;
-        the other form is tried if the first fails.
-    tol : float
-        Ipopt tolerance.
-    max_iter : int
-        Ipopt iteration limit.
-    accuracy : float
-        Relative tolerance on the final time. The error is estimated by re-simulating the
-        control; the grid is doubled until the estimate meets it (``0`` accepts the first grid).
-    max_intervals : int
-        Finest grid the refinement may use (at least twice ``intervals``).
     """
 
     intervals: int = bounded(20, 1, 5000)
     degree: int = bounded(3, 1, 9)
     points: Literal["legendre", "radau"] = "legendre"
-    form: Literal["auto", "graph", "time"] = "auto"
-    tol: float = bounded(1e-10, 1e-14, 1e-2)
-    max_iter: int = bounded(500, 1, 100000)
-    accuracy: float = bounded(1e-8, 0.0, 1.0)
-    max_intervals: int = bounded(640, 1, 20000)
 
 
 @dataclass(frozen=True)

@@ -5,17 +5,46 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form, preferred_forms
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status
 
 #: Relative margin within which a bound counts as active.
 _ACTIVE_MARGIN = 1e-3
+
+
+@dataclass(frozen=True)
+class DirectOptions:
+    """Options every direct method shares.
+
+    Attributes
+    ----------
+    form : {"auto", "graph", "time"}
+        The paper's graph form ``y(x)``, the time-domain form, or ``"auto"``: the graph form
+        first where ``v0 > 0`` and the chord is not steep, the other form if it fails.
+    tol : float
+        Ipopt tolerance.
+    max_iter : int
+        Ipopt iteration limit.
+    accuracy : float
+        Relative tolerance on the final time, met by :func:`refinement_ladder`: the estimate
+        is the larger of the re-simulation mismatch and the change from the coarser level
+        (``0`` accepts the first grid).
+    max_intervals : int
+        Finest grid the refinement may use (at least twice ``intervals``).
+    """
+
+    form: Literal["auto", "graph", "time"] = "auto"
+    tol: float = bounded(1e-10, 1e-14, 1e-2)
+    max_iter: int = bounded(500, 1, 100000)
+    accuracy: float = bounded(1e-8, 0.0, 1.0)
+    max_intervals: int = bounded(640, 1, 20000)
 
 
 def ipopt_options(tol: float, max_iter: int, warm: bool) -> dict[str, Any]:

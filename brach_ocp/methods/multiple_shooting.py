@@ -23,6 +23,7 @@ import numpy as np
 
 from brach_ocp.methods.base import register
 from brach_ocp.methods.direct import (
+    DirectOptions,
     DirectTranscription,
     NlpResult,
     check_direct_result,
@@ -41,48 +42,31 @@ from brach_ocp.solution import Solution, Status, failure
 
 
 @dataclass(frozen=True)
-class MultipleShootingOptions:
-    """Options of ``method="multiple_shooting"``.
+class MultipleShootingOptions(DirectOptions):
+    """Options of ``method="multiple_shooting"``: those of :class:`DirectOptions` and
 
     Attributes
     ----------
     intervals : int
-        Number of shooting intervals ``N`` to start from (uniform in ``x``, or in scaled time).
-    form : {"auto", "graph", "time"}
-        The paper's graph form ``y(x)``, the time-domain form, or ``"auto"`` (as for
-        collocation: the better suited form first, the other one if it fails).
+        Number of shooting intervals ``N`` of the first level (uniform in ``x``, or in
+        scaled time).
     integrator : {"rk", "cvodes"}
         Fixed-step classical Runge-Kutta (order 4) or SUNDIALS CVODES (BDF, adaptive).
     steps : int
         Runge-Kutta steps per interval (``integrator="rk"`` only).
     control : {"linear", "constant"}
         Control parameterisation: continuous piecewise linear (values at the nodes) or
-        piecewise constant (one value per interval).
+        piecewise constant (one value per interval); the latter converges as ``O(h²)``.
     abstol, reltol : float
         CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
-    tol : float
-        Ipopt tolerance.
-    max_iter : int
-        Ipopt iteration limit.
-    accuracy : float
-        Relative tolerance on the final time. The error of integrating the solved control is
-        estimated by re-simulating it; the grid is doubled until the estimate meets it (``0``
-        accepts the first grid). The control-parameterisation error (``O(h²)`` for constant,
-        ``O(h⁴)`` for linear control) is not part of the estimate.
-    max_intervals : int
-        Finest grid the refinement may use.
     """
 
     intervals: int = bounded(30, 1, 5000)
-    form: Literal["auto", "graph", "time"] = "auto"
     integrator: Literal["rk", "cvodes"] = "rk"
     steps: int = bounded(2, 1, 1000)
     control: Literal["linear", "constant"] = "linear"
     abstol: float = bounded(1e-12, 1e-16, 1e-2)
     reltol: float = bounded(1e-12, 1e-16, 1e-2)
-    tol: float = bounded(1e-10, 1e-14, 1e-2)
-    max_iter: int = bounded(500, 1, 100000)
-    accuracy: float = bounded(1e-8, 0.0, 1.0)
     max_intervals: int = bounded(480, 1, 20000)
 
 
