@@ -8,6 +8,7 @@ from brach_ocp import methods
 from brach_ocp.api import solve
 from brach_ocp.model import DRAG_LAWS, DragLaw, Problem, custom_drag_law
 from brach_ocp.solution import Solution, Status
+from brach_ocp.studies import Comparison, compare, load_config, run_study
 
 __version__ = "0.1.0"
 METHODS = methods.METHODS
@@ -15,10 +16,14 @@ METHODS = methods.METHODS
 __all__ = [
     "DRAG_LAWS",
     "METHODS",
+    "Comparison",
     "DragLaw",
     "Problem",
     "Solution",
     "Status",
+    "compare",
     "custom_drag_law",
+    "load_config",
+    "run_study",
     "solve",
 ]

@@ -1,0 +1,325 @@
+"""The ``brach-ocp`` command line (also ``python -m brach_ocp``).
+
+Subcommands: ``solve`` (one problem, one method), ``compare`` (one problem, several methods),
+``run`` (a YAML study config into a results folder), ``show`` (a results folder's summary) and
+``plot`` (redraw a results folder's figures, no solving).
+
+Exit codes: 0 done; 1 a solve or a study case failed; 2 a user error (bad arguments, bad config,
+a folder conflict), reported on one line of stderr without a traceback; 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+from brach_ocp.model.problem import PAPER_DATA
+
+_PROBLEM_FIELDS = ("x0", "y0", "x1", "y1", "v0", "g")
+
+
+class UserError(Exception):
+    """A mistake of the user: reported on one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2) instead of usage plus message."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    from brach_ocp import __version__
+
+    parser = _Parser(
+        prog="brach-ocp",
+        description=(
+            "Minimum-time glide paths (the brachistochrone with drag) by direct and indirect "
+            "optimal control in CasADi."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"brach-ocp {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    solve = commands.add_parser("solve", help="solve one problem by one method")
+    _problem_arguments(solve)
+    solve.add_argument("--method", default="collocation", help="method name (default collocation)")
+    solve.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a method option, e.g. intervals=40 (repeatable)",
+    )
+
+    compare = commands.add_parser(
+        "compare", help="solve one problem by several methods and compare"
+    )
+    _problem_arguments(compare)
+    compare.add_argument(
+        "--methods",
+        default="collocation,indirect",
+        help="comma-separated methods (default collocation,indirect)",
+    )
+    compare.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="METHOD.KEY=VALUE",
+        help="an option of one method, e.g. collocation.intervals=40 (repeatable)",
+    )
+
+    run = commands.add_parser("run", help="run a study config into a results folder")
+    run.add_argument("config", help="YAML config, e.g. configs/paper.yaml")
+    run.add_argument("--out", metavar="DIR", help="results folder (default: the config's output)")
+    run.add_argument(
+        "--workers", type=_positive, metavar="N", help="worker processes (default: all cores)"
+    )
+    run.add_argument(
+        "--dask", metavar="ADDRESS", help="'local' (a LocalCluster) or tcp://host:8786"
+    )
+    run.add_argument("--resume", action="store_true", help="keep finished cases, solve the rest")
+    run.add_argument("--force", action="store_true", help="replace another config's results")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument(
+        "--max-cases",
+        type=_positive,
+        metavar="N",
+        help="stop after N newly solved cases (continue later with --resume)",
+    )
+
+    show = commands.add_parser("show", help="print the summary table of a results folder")
+    show.add_argument("results", help="results folder")
+
+    plot = commands.add_parser("plot", help="redraw the figures of a results folder (no solving)")
+    plot.add_argument("results", help="results folder")
+    plot.add_argument("--figures", help="comma-separated figures (default: the config's)")
+    plot.add_argument(
+        "--workers", type=_positive, metavar="N", help="processes drawing (default: all cores)"
+    )
+    return parser
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _problem_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--drag", default="none", help="none, constant, linear or quadratic (default none)"
+    )
+    parser.add_argument("--c", type=_number, default=0.0, help="drag coefficient (default 0)")
+    for name in _PROBLEM_FIELDS:
+        parser.add_argument(
+            f"--{name}",
+            type=_number,
+            default=PAPER_DATA[name],
+            help=f"default {PAPER_DATA[name]:g} (the paper's data)",
+        )
+
+
+def _problem(args: argparse.Namespace):
+    from brach_ocp.model.problem import Problem
+
+    try:
+        return Problem(
+            **{name: getattr(args, name) for name in _PROBLEM_FIELDS}, drag=args.drag, c=args.c
+        )
+    except (TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+
+
+def _options(items: Sequence[str], qualified: bool) -> dict[str, Any]:
+    from brach_ocp.studies.config import parse_value
+
+    options: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            form = "METHOD.KEY=VALUE" if qualified else "KEY=VALUE"
+            raise UserError(f"--option: expected {form}, got {item!r}")
+        if qualified:
+            method, dot, name = key.partition(".")
+            if not dot or not method or not name:
+                raise UserError(f"--option: expected METHOD.KEY=VALUE, got {item!r}")
+            options.setdefault(method, {})[name] = parse_value(text)
+        else:
+            options[key] = parse_value(text)
+    return options
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    import brach_ocp as bo
+    from brach_ocp.studies.report import format_table
+
+    problem = _problem(args)
+    try:
+        solution = bo.solve(problem, method=args.method, **_options(args.option, qualified=False))
+    except (TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+    low_x, low_y = solution.lowest_point
+    cells = [
+        [
+            "problem",
+            f"{problem.drag_name} drag, c = {problem.c:g}; ({problem.x0:g}, {problem.y0:g}) m"
+            f" -> ({problem.x1:g}, {problem.y1:g}) m, v0 = {problem.v0:g} m/s",
+        ],
+        ["method", solution.method],
+        ["status", str(solution.status)],
+        ["final time", f"{solution.final_time:.12g} s"],
+        ["lowest point", f"x = {low_x:.7g} m, y = {low_y:.9g} m"],
+        ["final speed", f"{solution.final_speed:.9g} m/s"],
+        ["iterations", str(solution.iterations)],
+        ["wall time", f"{solution.wall_time * 1e3:.3g} ms"],
+        ["message", solution.message],
+    ]
+    print(format_table(["quantity", "value"], cells))
+    return 0 if solution.success else 1
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from brach_ocp.studies.compare import compare
+
+    problem = _problem(args)
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    try:
+        comparison = compare(problem, methods, _options(args.option, qualified=True))
+    except (TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+    print(comparison.to_text())
+    return 0 if all(row["success"] for row in comparison.rows) else 1
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from brach_ocp.studies.config import load_config
+    from brach_ocp.studies.sweep import run_study
+
+    if args.dask is not None and args.workers is not None and args.dask != "local":
+        raise UserError(
+            "--workers sets the size of a local pool or LocalCluster; it does not "
+            f"apply to the cluster at --dask {args.dask}"
+        )
+    config = load_config(args.config)
+    progress = not args.quiet and sys.stderr.isatty()
+    try:
+        report = run_study(
+            config,
+            out=args.out,
+            workers=args.workers or os.cpu_count(),
+            dask=args.dask,
+            resume=args.resume,
+            force=args.force,
+            progress=progress,
+            max_cases=args.max_cases,
+        )
+    except KeyboardInterrupt:
+        sys.stderr.write(
+            "brach-ocp: interrupted; finished cases are kept: continue with --resume\n"
+        )
+        return 130
+    if not args.quiet:
+        print(report.paragraph())
+    return 1 if report.failed else 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from brach_ocp.studies.report import (
+        format_table,
+        method_table_rows,
+        pair_table_rows,
+        pairs_of_rows,
+    )
+    from brach_ocp.studies.results import ResultsFolder
+
+    folder = ResultsFolder(args.results)
+    rows, note = _rows_of(folder)
+    print(format_table(*method_table_rows(rows, with_case=True)))
+    compare = folder.resolved_config().get("compare", [])
+    pairs = pairs_of_rows(rows, compare)
+    if pairs:
+        print()
+        print(format_table(*pair_table_rows(pairs, with_case=True)))
+    failed = sum(not row["success"] for row in rows)
+    print(f"\n{len(rows)} rows, {failed} failed, in {folder.path}{note}")
+    return 0
+
+
+def _rows_of(folder) -> tuple[list[dict[str, Any]], str]:
+    from brach_ocp.studies.results import StudyError
+
+    if folder.summary_csv.exists():
+        return folder.read_summary(), ""
+    finished = sorted(folder.finished())
+    if not finished:
+        raise StudyError(
+            f"{folder.path}: no summary.csv and no finished cases; is it a results folder?"
+        )
+    return folder.case_rows(finished), " (an unfinished run: continue it with run --resume)"
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from brach_ocp.studies.config import FIGURES
+    from brach_ocp.studies.results import ResultsFolder
+    from brach_ocp.studies.sweep import draw
+
+    folder = ResultsFolder(args.results)
+    figures = folder.resolved_config().get("figures", [])
+    if args.figures:
+        figures = [f.strip() for f in args.figures.split(",") if f.strip()]
+        unknown = [f for f in figures if f not in FIGURES]
+        if unknown:
+            raise UserError(
+                f"--figures: expected names from {', '.join(FIGURES)}, got {unknown[0]!r}"
+            )
+    folder.read_summary()
+    paths = draw(folder, figures, args.workers or os.cpu_count() or 1)
+    print(f"{len(paths)} figure files in {folder.figures}")
+    return 0
+
+
+_COMMANDS = {
+    "solve": _cmd_solve,
+    "compare": _cmd_compare,
+    "run": _cmd_run,
+    "show": _cmd_show,
+    "plot": _cmd_plot,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    from brach_ocp.studies.config import ConfigError
+    from brach_ocp.studies.results import StudyError
+    from brach_ocp.studies.sweep import WorkerError
+
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exit_:  # argparse: --help, --version, or a usage error (code 2)
+        return int(exit_.code or 0)
+    try:
+        return _COMMANDS[args.command](args)
+    except (UserError, ConfigError, StudyError) as error:
+        sys.stderr.write(f"brach-ocp {args.command}: error: {error}\n")
+        return 2
+    except WorkerError as error:
+        sys.stderr.write(f"brach-ocp {args.command}: {error}\n")
+        return 1

@@ -1,0 +1,28 @@
+"""Studies: comparisons of methods, and config-driven sweeps with result folders and figures.
+
+* :func:`compare` solves one problem by several methods and measures their agreement;
+* :func:`load_config` validates a YAML config; :func:`run_study` runs it into a results folder
+  (``summary.csv``, trajectories, figures, ``report.md``), serially, on a process pool or on
+  Dask; :class:`ResultsFolder` reads such a folder back.
+"""
+
+from brach_ocp.studies.compare import Comparison, Track, agreement, compare
+from brach_ocp.studies.config import ConfigError, StudyConfig, load_config, parse_config
+from brach_ocp.studies.results import ResultsFolder, StudyError
+from brach_ocp.studies.sweep import RunReport, WorkerError, run_study
+
+__all__ = [
+    "Comparison",
+    "ConfigError",
+    "ResultsFolder",
+    "RunReport",
+    "StudyConfig",
+    "StudyError",
+    "Track",
+    "WorkerError",
+    "agreement",
+    "compare",
+    "load_config",
+    "parse_config",
+    "run_study",
+]

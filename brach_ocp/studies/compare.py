@@ -1,0 +1,268 @@
+"""Do the methods agree? One problem solved by several methods, and their pairwise differences.
+
+The differences are taken over ``x`` on a common grid: the samples of the coarser of the two
+solutions inside the overlap of their ``x`` ranges, where the finer one is evaluated by local
+cubic (four-point Lagrange) interpolation, so that the interpolation error of the finer
+solution stays far below the differences being measured. ``λ`` is the multiplier of (20):
+exact for the indirect method, estimated from the defect multipliers (``λ = -p_v / v``,
+model.md) for the direct ones.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from brach_ocp.api import solve
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution
+
+#: Names of the agreement metrics, as used in summary columns ``<metric>_vs_<method>``.
+METRICS = ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel")
+#: Row fields of the comparison table.
+ROW_FIELDS = (
+    "method",
+    "status",
+    "success",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "iterations",
+    "wall_time",
+    "message",
+)
+
+
+class Track(NamedTuple):
+    """What the agreement metrics need of a solution: its time and its samples along ``x``.
+
+    ``exact``, when given, evaluates the solution exactly at any ``x`` (the closed-form cycloid
+    of ``method="analytic"``): it is then evaluated on the other solution's samples instead of
+    being interpolated.
+    """
+
+    success: bool
+    final_time: float
+    x: np.ndarray
+    y: np.ndarray
+    v: np.ndarray
+    lam: np.ndarray | None
+    exact: Callable[[np.ndarray], dict[str, np.ndarray]] | None = None
+
+    @classmethod
+    def of(cls, solution: Solution) -> Track:
+        """The track of a :class:`Solution`."""
+        cycloid = solution.extras.get("cycloid") if solution.method == "analytic" else None
+        exact = cycloid.sample if cycloid is not None else None
+        return cls(
+            solution.success,
+            solution.final_time,
+            solution.x,
+            solution.y,
+            solution.v,
+            solution.lam,
+            exact,
+        )
+
+
+def cubic_interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """Evaluate at ``x`` the local cubic through the four samples of ``(xp, fp)`` around it.
+
+    ``xp`` must be strictly increasing with at least four samples; fewer fall back to linear
+    interpolation. ``x`` must lie within ``[xp[0], xp[-1]]``.
+    """
+    if len(xp) < 4:
+        return np.interp(x, xp, fp)
+    right = np.clip(np.searchsorted(xp, x, side="right"), 2, len(xp) - 2)
+    stencil = right[:, None] + np.arange(-2, 2)[None, :]
+    nodes, values = xp[stencil], fp[stencil]
+    result = np.zeros(len(x))
+    for j in range(4):
+        basis = np.ones(len(x))
+        for m in range(4):
+            if m != j:
+                basis *= (x - nodes[:, m]) / (nodes[:, j] - nodes[:, m])
+        result += basis * values[:, j]
+    return result
+
+
+def common_grid(
+    a: Track, b: Track
+) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]] | None:
+    """The common grid of two tracks and each quantity of both on it.
+
+    The grid is the samples of the coarser track (or of the one without an exact evaluator)
+    inside the overlap of the two ``x`` ranges.
+
+    Returns ``None`` when either has no samples, ``x`` is not strictly increasing (a path
+    that turns back, possible in the time form), or the ranges do not overlap. Otherwise
+    ``(grid, {"y": (ya, yb), "v": (va, vb), "lam": (la, lb)})`` (``lam`` only if both have it).
+    """
+    for track in (a, b):
+        if len(track.x) < 2 or not np.all(np.diff(track.x) > 0):
+            return None
+    low, high = max(a.x[0], b.x[0]), min(a.x[-1], b.x[-1])
+    if not high > low:
+        return None
+    if b.exact is not None and a.exact is None:
+        coarse, fine = a, b
+    elif a.exact is not None and b.exact is None:
+        coarse, fine = b, a
+    else:
+        coarse, fine = (a, b) if len(a.x) <= len(b.x) else (b, a)
+    inside = (coarse.x >= low) & (coarse.x <= high)
+    grid = coarse.x[inside]
+    names = ["y", "v"] + (["lam"] if a.lam is not None and b.lam is not None else [])
+    exact = fine.exact(grid) if fine.exact is not None else None
+    values = {}
+    for name in names:
+        on_coarse = np.asarray(getattr(coarse, name))[inside]
+        if exact is not None:
+            on_fine = np.asarray(exact[name])
+        else:
+            on_fine = cubic_interp(grid, fine.x, np.asarray(getattr(fine, name)))
+        values[name] = (on_coarse, on_fine) if coarse is a else (on_fine, on_coarse)
+    return grid, values
+
+
+def agreement(a: Track, b: Track) -> dict[str, float]:
+    """Agreement metrics of two solutions (NaN where they do not apply).
+
+    ``dt_rel`` is ``|Ta - Tb| / max(|Ta|, |Tb|)``; ``max_dy`` (m) and ``max_dv`` (m/s) the max
+    norms of the differences on the common grid; ``max_dlam`` the max norm of ``Δλ`` where both
+    are finite, and ``max_dlam_rel`` that over ``max |λ|`` of both.
+    """
+    metrics = dict.fromkeys(METRICS, math.nan)
+    if not (a.success and b.success):
+        return metrics
+    metrics["dt_rel"] = float(
+        abs(a.final_time - b.final_time) / max(abs(a.final_time), abs(b.final_time))
+    )
+    shared = common_grid(a, b)
+    if shared is None:
+        return metrics
+    _, values = shared
+    metrics["max_dy"] = float(np.max(np.abs(values["y"][0] - values["y"][1])))
+    metrics["max_dv"] = float(np.max(np.abs(values["v"][0] - values["v"][1])))
+    if "lam" in values:
+        la, lb = values["lam"]
+        finite = np.isfinite(la) & np.isfinite(lb)
+        if np.any(finite):
+            scale = max(np.max(np.abs(la[finite])), np.max(np.abs(lb[finite])))
+            metrics["max_dlam"] = float(np.max(np.abs(la[finite] - lb[finite])))
+            metrics["max_dlam_rel"] = metrics["max_dlam"] / float(scale) if scale > 0 else math.nan
+    return metrics
+
+
+def summary_row(solution: Solution) -> dict[str, Any]:
+    """One table row of a solution: :meth:`Solution.summary` and its message."""
+    return {**solution.summary(), "message": solution.message}
+
+
+@dataclass
+class Comparison:
+    """One problem solved by several methods.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem solved.
+    solutions : dict
+        Method name to its :class:`Solution`.
+    rows : list of dict
+        One row per method (fields :data:`ROW_FIELDS`).
+    pairs : list of dict
+        One entry per pair of methods: ``a``, ``b`` and the metrics :data:`METRICS`.
+    """
+
+    problem: Problem
+    solutions: dict[str, Solution] = field(repr=False)
+    rows: list[dict[str, Any]]
+    pairs: list[dict[str, Any]]
+
+    def to_text(self) -> str:
+        """The two tables, aligned for a terminal."""
+        from brach_ocp.studies.report import format_table, method_table_rows, pair_table_rows
+
+        p = self.problem
+        title = (
+            f"{p.drag_name} drag, c = {p.c:g}: ({p.x0:g}, {p.y0:g}) m -> ({p.x1:g}, {p.y1:g}) m, "
+            f"v0 = {p.v0:g} m/s, g = {p.g:g} m/s^2"
+        )
+        methods = format_table(*method_table_rows(self.rows))
+        parts = [title, "", methods]
+        if self.pairs:
+            parts += ["", format_table(*pair_table_rows(self.pairs))]
+        failed = [row for row in self.rows if not row["success"]]
+        parts += [f"{row['method']}: {row['message']}" for row in failed]
+        return "\n".join(parts)
+
+    def __str__(self) -> str:
+        return self.to_text()
+
+
+def compare(
+    problem: Problem,
+    methods: Sequence[str] = ("collocation", "indirect"),
+    options: Mapping[str, Mapping[str, Any]] | None = None,
+) -> Comparison:
+    """Solve ``problem`` by each of ``methods`` and measure how far they agree.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem to solve.
+    methods : sequence of str
+        Registered method names (see ``brach_ocp.METHODS``), each at most once.
+    options : mapping, optional
+        Method name to the options of that method, e.g. ``{"collocation": {"intervals": 40}}``.
+
+    Returns
+    -------
+    Comparison
+        ``rows`` (one per method) and ``pairs`` (every pair, in the order given).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For an unknown method, a repeated one, options for a method not compared, or bad
+        options; the message names the value and what is allowed.
+    """
+    methods = _check_methods(methods, options)
+    options = dict(options or {})
+    solutions = {
+        name: solve(problem, method=name, **dict(options.get(name, {}))) for name in methods
+    }
+    rows = [summary_row(solution) for solution in solutions.values()]
+    pairs = [
+        {"a": a, "b": b, **agreement(Track.of(solutions[a]), Track.of(solutions[b]))}
+        for a, b in itertools.combinations(methods, 2)
+    ]
+    return Comparison(problem, solutions, rows, pairs)
+
+
+def _check_methods(methods: Any, options: Any) -> list[str]:
+    from brach_ocp.methods import METHODS
+
+    if isinstance(methods, str) or not isinstance(methods, Sequence) or not methods:
+        raise TypeError(f"methods: expected a non-empty sequence of method names, got {methods!r}")
+    for name in methods:
+        if name not in METHODS:
+            raise ValueError(f"methods: expected names from {sorted(METHODS)}, got {name!r}")
+    if len(set(methods)) != len(methods):
+        raise ValueError(f"methods: each method at most once, got {list(methods)!r}")
+    if options is not None:
+        if not isinstance(options, Mapping):
+            raise TypeError(f"options: expected a mapping method -> options, got {options!r}")
+        extra = sorted(set(options) - set(methods))
+        if extra:
+            raise ValueError(
+                f"options: given for {extra}, which are not among methods {list(methods)}"
+            )
+    return list(methods)

@@ -1,0 +1,554 @@
+"""Study configs (YAML): load, validate the whole file, and resolve it into a :class:`StudyConfig`.
+
+A config uses the words of the Python API::
+
+    title: The paper's three drag laws
+    problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81}
+    sweeps:
+      - {drag: constant, c: [1, 2, 5]}
+      - {drag: linear, c: {linspace: [0.005, 0.025], count: 3}}
+      - {drag: quadratic, c: {logspace: [2.5e-5, 1.25e-4], count: 3}}
+    methods: {collocation: {intervals: 20}, indirect: {}, spline: {n: 20}}
+    compare: [[collocation, indirect], [collocation, spline]]
+    figures: [paths, direct_vs_indirect, trends, multiplier]
+    output: results/paper
+
+Every problem in the file is collected before anything runs; :class:`ConfigError` carries them
+all, each as ``file:line:column: key.path: what is wrong; what is allowed``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from brach_ocp.methods import METHODS
+from brach_ocp.methods.options import parse_options
+from brach_ocp.model.drag import DRAG_LAWS
+from brach_ocp.model.problem import PAPER_DATA, Problem
+
+#: Figures a config may ask for (see :mod:`brach_ocp.plotting`).
+FIGURES = ("paths", "direct_vs_indirect", "trends", "multiplier")
+#: Methods that count as "direct" for the direct-versus-indirect figures.
+DIRECT_METHODS = ("collocation", "multiple_shooting")
+#: Methods that solve only the frictionless problem.
+FRICTIONLESS_ONLY = ("analytic",)
+#: Consecutive coefficients of one law solved as one warm-started chain (continuation in c).
+DEFAULT_BLOCK_SIZE = 25
+#: Largest number of coefficients one range may generate.
+MAX_COUNT = 100_000
+
+_TOP_KEYS = ("title", "problem", "sweeps", "methods", "compare", "figures", "output", "block_size")
+_PROBLEM_KEYS = ("x0", "y0", "x1", "y1", "v0", "g")
+_SWEEP_KEYS = ("drag", "c")
+_RANGE_KINDS = ("linspace", "logspace")
+_LAWS = tuple(sorted(DRAG_LAWS))
+
+
+class ConfigError(ValueError):
+    """A config that cannot be run; ``problems`` lists every error found in the file.
+
+    ``str()`` is one line: the first problem, and how many more there are.
+    """
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = list(problems)
+        more = len(self.problems) - 1
+        suffix = f" (and {more} more problem{'s' * (more > 1)} in the file)" if more else ""
+        super().__init__(self.problems[0] + suffix)
+
+
+class _Loader(yaml.SafeLoader):
+    """Safe YAML loader that also reads ``1e-5`` (no dot) as a float, as YAML 1.2 does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value as a config would read it: ``40``, ``1e-8``, ``true``, ``graph``."""
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError:
+        return text
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One drag law and its coefficients, in the order given."""
+
+    drag: str
+    c: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A validated, fully resolved config: ranges expanded, method options complete.
+
+    Attributes
+    ----------
+    source : str
+        The file it came from.
+    title : str
+        Title of the report.
+    problem : dict
+        ``x0, y0, x1, y1, v0, g`` (the drag law and ``c`` come from the sweeps).
+    sweeps : tuple of Sweep
+        The laws and their coefficients.
+    methods : dict
+        Method name to its complete options (defaults filled in), in the order given.
+    compare : tuple of (str, str)
+        Method pairs whose agreement is measured.
+    figures : tuple of str
+        Figures to draw, from :data:`FIGURES`.
+    output : str
+        Results folder.
+    block_size : int
+        Length of the warm-started chains a law's sweep is cut into.
+    """
+
+    source: str
+    title: str
+    problem: dict[str, float]
+    sweeps: tuple[Sweep, ...]
+    methods: dict[str, dict[str, Any]]
+    compare: tuple[tuple[str, str], ...]
+    figures: tuple[str, ...]
+    output: str
+    block_size: int = DEFAULT_BLOCK_SIZE
+
+    @property
+    def laws(self) -> tuple[str, ...]:
+        """Drag laws in order of first appearance."""
+        return tuple(dict.fromkeys(sweep.drag for sweep in self.sweeps))
+
+    def coefficients(self, law: str) -> tuple[float, ...]:
+        """The sorted, distinct coefficients of ``law`` over all its sweeps."""
+        values = {c for sweep in self.sweeps if sweep.drag == law for c in sweep.c}
+        return tuple(sorted(values))
+
+    def make_problem(self, law: str, c: float) -> Problem:
+        """The :class:`Problem` of one case."""
+        return Problem(**self.problem, drag=law, c=c)
+
+    def resolved(self) -> dict[str, Any]:
+        """The config as plain data, loadable again as a config."""
+        return {
+            "title": self.title,
+            "problem": dict(self.problem),
+            "sweeps": [{"drag": s.drag, "c": list(s.c)} for s in self.sweeps],
+            "methods": {name: dict(options) for name, options in self.methods.items()},
+            "compare": [list(pair) for pair in self.compare],
+            "figures": list(self.figures),
+            "output": self.output,
+            "block_size": self.block_size,
+        }
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of what determines the results (everything but title and output)."""
+        data = self.resolved()
+        del data["title"], data["output"]
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+    def with_output(self, output: str) -> StudyConfig:
+        """A copy that writes to ``output``."""
+        return dataclasses.replace(self, output=str(output))
+
+
+def load_config(path: str | Path) -> StudyConfig:
+    """Read, validate and resolve the config at ``path``.
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem of the file, each with its line, column and key path.
+    """
+    text = _read(Path(path))
+    return parse_config(text, str(path), default_output=f"results/{Path(path).stem}")
+
+
+def parse_config(
+    text: str, source: str = "<config>", default_output: str = "results/study"
+) -> StudyConfig:
+    """Validate and resolve config ``text`` (see :func:`load_config`)."""
+    data, marks = _load_yaml(text, source)
+    checker = _Checker(source, marks)
+    config = _resolve(checker, data, source, default_output)
+    if checker.problems:
+        raise ConfigError(checker.problems)
+    return config
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+        raise ConfigError([f"{path}: cannot read the config: {reason}"]) from None
+
+
+def _load_yaml(text: str, source: str) -> tuple[Any, dict[str, tuple[int, int]]]:
+    """Parse YAML and record the line and column of every key path."""
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        data = loader.construct_document(node) if node is not None else None
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
+        reason = error.problem or error.context or "invalid YAML"
+        raise ConfigError([f"{where}: YAML syntax error: {reason}"]) from None
+    except yaml.YAMLError as error:
+        raise ConfigError([f"{source}: YAML syntax error: {error}"]) from None
+    finally:
+        loader.dispose()
+    marks: dict[str, tuple[int, int]] = {}
+    duplicates: list[str] = []
+    if node is not None:
+        _record_marks(node, "", marks, duplicates)
+    if duplicates:
+        raise ConfigError([f"{source}:{d}" for d in duplicates])
+    return data, marks
+
+
+def _record_marks(
+    node: yaml.Node, path: str, marks: dict, duplicates: list[str], inside: frozenset = frozenset()
+) -> None:
+    """Record where each value starts (``marks[path]``) and each key (``marks[path + ":"]``).
+
+    ``inside`` holds the nodes being walked, so that a recursive alias ends the walk.
+    """
+    marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+    if id(node) in inside:
+        return
+    inside = inside | {id(node)}
+    if isinstance(node, yaml.MappingNode):
+        seen = set()
+        for key_node, value_node in node.value:
+            key = str(key_node.value)
+            child = f"{path}.{key}" if path else key
+            where = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+            if key in seen:
+                duplicates.append(f"{where[0]}:{where[1]}: {child}: duplicate key")
+            seen.add(key)
+            marks[f"{child}:"] = where
+            _record_marks(value_node, child, marks, duplicates, inside)
+    elif isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            _record_marks(item, f"{path}[{index}]", marks, duplicates, inside)
+
+
+class _Checker:
+    """Collects problems, each located by the nearest recorded key path."""
+
+    def __init__(self, source: str, marks: dict[str, tuple[int, int]]) -> None:
+        self.source, self.marks, self.problems = source, marks, []
+
+    def error(self, path: str, message: str, at_key: bool = False) -> None:
+        """Record a problem at ``path`` (at its key rather than its value if ``at_key``)."""
+        probe = path
+        if at_key and f"{path}:" in self.marks:
+            probe = f"{path}:"
+        while probe and probe not in self.marks:
+            probe = re.sub(r"(\.[^.\[]*|\[\d+\])$", "", probe)
+        line, column = self.marks.get(probe, (1, 1))
+        self.problems.append(f"{self.source}:{line}:{column}: {path or '<top>'}: {message}")
+
+    def mapping(
+        self, path: str, value: Any, allowed: tuple[str, ...], what: str = "key"
+    ) -> dict | None:
+        """``value`` as a mapping with only ``allowed`` keys (None and a problem otherwise)."""
+        if not isinstance(value, dict):
+            self.error(
+                path, f"expected a mapping with keys {', '.join(allowed)}; got {_show(value)}"
+            )
+            return None
+        for key in value:
+            if key not in allowed:
+                hint = difflib.get_close_matches(str(key), allowed, n=1)
+                guess = f" (did you mean {hint[0]!r}?)" if hint else ""
+                allowed_text = ", ".join(allowed)
+                self.error(
+                    _join(path, key), f"unknown {what}{guess}; allowed: {allowed_text}", at_key=True
+                )
+        return value
+
+    def number(
+        self, path: str, value: Any, minimum: float | None = None, strict: bool = False
+    ) -> float | None:
+        """``value`` as a finite number ``>= minimum`` (``> minimum`` if ``strict``)."""
+        bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.error(path, f"expected a number{bound}; got {_show(value)}")
+            return None
+        if not math.isfinite(value):
+            self.error(path, f"expected a finite number{bound}; got {value}")
+            return None
+        if minimum is not None and (value < minimum or (strict and value == minimum)):
+            self.error(path, f"expected a number{bound}; got {value:g}")
+            return None
+        return float(value)
+
+    def integer(self, path: str, value: Any, low: int, high: int) -> int | None:
+        """``value`` as an integer in ``[low, high]``."""
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            self.error(path, f"expected an integer from {low} to {high}; got {_show(value)}")
+            return None
+        return value
+
+    def string(self, path: str, value: Any, choices: tuple[str, ...] | None = None) -> str | None:
+        """``value`` as a non-empty string, one of ``choices`` if given."""
+        if choices is not None and value not in choices:
+            self.error(path, f"expected one of {', '.join(choices)}; got {_show(value)}")
+            return None
+        if not isinstance(value, str) or not value.strip():
+            self.error(path, f"expected a non-empty string; got {_show(value)}")
+            return None
+        return value
+
+
+def _join(path: str, key: Any) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _show(value: Any) -> str:
+    """A short account of a wrong value for a message."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if value is None:
+        return "nothing"
+    return f"{repr(value)[:60]} ({type(value).__name__})"
+
+
+def _resolve(check: _Checker, data: Any, source: str, default_output: str) -> StudyConfig | None:
+    if data is None:
+        check.error("", f"empty config: expected a mapping with keys {', '.join(_TOP_KEYS)}")
+        return None
+    top = check.mapping("", data, _TOP_KEYS)
+    if top is None:
+        return None
+    for key in ("sweeps", "methods"):
+        if key not in top:
+            check.error("", f"missing required key {key!r}")
+    problem = _problem(check, top.get("problem", {}))
+    sweeps = _sweeps(check, top.get("sweeps", []) if "sweeps" in top else None)
+    methods = _methods(check, top.get("methods"), sweeps) if "methods" in top else {}
+    compare = _compare(check, top.get("compare", []), methods)
+    figures = _figures(check, top.get("figures", []), methods)
+    title = check.string("title", top.get("title", Path(source).stem))
+    output = check.string("output", top.get("output", default_output))
+    block = check.integer("block_size", top.get("block_size", DEFAULT_BLOCK_SIZE), 1, MAX_COUNT)
+    if check.problems:
+        return None
+    return StudyConfig(source, title, problem, sweeps, methods, compare, figures, output, block)
+
+
+def _problem(check: _Checker, value: Any) -> dict[str, float]:
+    given = check.mapping("problem", value, _PROBLEM_KEYS)
+    if given is None:
+        return {}
+    data = {}
+    for key in _PROBLEM_KEYS:
+        number = check.number(f"problem.{key}", given.get(key, PAPER_DATA[key]))
+        if number is not None:
+            data[key] = number
+    if len(data) < len(_PROBLEM_KEYS):
+        return data
+    try:
+        problem = Problem(**data)
+    except (TypeError, ValueError) as error:
+        field, _, reason = str(error).partition(": ")
+        check.error(f"problem.{field}" if field in data else "problem", reason or str(error))
+        return data
+    if problem.y1 >= problem.energy_height:
+        check.error(
+            "problem.y1",
+            f"target height y1 = {problem.y1:g} m is at or above the energy height "
+            f"e = y0 + v0^2/(2 g) = {problem.energy_height:.6g} m; allowed: y1 < e",
+        )
+    return data
+
+
+def _sweeps(check: _Checker, value: Any) -> tuple[Sweep, ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        check.error("sweeps", f"expected a list of {{drag, c}} entries; got {_show(value)}")
+        return ()
+    if not value:
+        check.error("sweeps", "empty sweep: expected at least one {drag, c} entry")
+    sweeps = []
+    for index, entry in enumerate(value):
+        sweep = _sweep(check, f"sweeps[{index}]", entry)
+        if sweep is not None:
+            sweeps.append(sweep)
+    return tuple(sweeps)
+
+
+def _sweep(check: _Checker, path: str, value: Any) -> Sweep | None:
+    entry = check.mapping(path, value, _SWEEP_KEYS)
+    if entry is None:
+        return None
+    if "drag" not in entry:
+        check.error(path, f"missing required key 'drag' (one of {', '.join(_LAWS)})")
+        return None
+    drag = check.string(f"{path}.drag", entry["drag"], _LAWS)
+    if drag is None:
+        return None
+    if drag == "none":
+        coefficients = _coefficients(check, f"{path}.c", entry.get("c", [0.0]))
+        if coefficients and any(c != 0 for c in coefficients):
+            check.error(f"{path}.c", "drag 'none' has no coefficient; omit c or give 0")
+            return None
+    elif "c" not in entry:
+        check.error(path, f"missing required key 'c' (the coefficients of drag {drag!r})")
+        return None
+    else:
+        coefficients = _coefficients(check, f"{path}.c", entry["c"])
+    return Sweep(drag, tuple(coefficients)) if coefficients else None
+
+
+def _coefficients(check: _Checker, path: str, value: Any) -> list[float]:
+    """A number, a list of numbers, or ``{linspace|logspace: [start, stop], count: n}``."""
+    if isinstance(value, dict):
+        return _range(check, path, value)
+    if not isinstance(value, list):
+        number = check.number(path, value, 0.0)
+        return [] if number is None else [number]
+    if not value:
+        check.error(path, "empty sweep: expected at least one coefficient")
+        return []
+    numbers = [check.number(f"{path}[{k}]", item, 0.0) for k, item in enumerate(value)]
+    return [] if None in numbers else numbers
+
+
+def _range(check: _Checker, path: str, value: dict) -> list[float]:
+    kinds = [kind for kind in _RANGE_KINDS if kind in value]
+    check.mapping(path, value, (*_RANGE_KINDS, "count"))
+    if len(kinds) != 1:
+        check.error(
+            path, "expected exactly one of linspace: [start, stop] or logspace: [start, stop]"
+        )
+        return []
+    kind = kinds[0]
+    ends = value[kind]
+    if not (isinstance(ends, list) and len(ends) == 2):
+        check.error(f"{path}.{kind}", f"expected [start, stop], two numbers; got {_show(ends)}")
+        return []
+    strict = kind == "logspace"
+    start, stop = (
+        check.number(f"{path}.{kind}[{k}]", end, 0.0, strict) for k, end in enumerate(ends)
+    )
+    if "count" not in value:
+        check.error(
+            path, f"missing required key 'count' (number of coefficients, 1 to {MAX_COUNT})"
+        )
+        return []
+    count = check.integer(f"{path}.count", value["count"], 1, MAX_COUNT)
+    if start is None or stop is None or count is None:
+        return []
+    if stop < start:
+        check.error(f"{path}.{kind}", f"expected start <= stop; got [{start:g}, {stop:g}]")
+        return []
+    spacing = np.geomspace if strict else np.linspace
+    return [float(c) for c in spacing(start, stop, count)]
+
+
+def _methods(check: _Checker, value: Any, sweeps: tuple[Sweep, ...]) -> dict[str, dict]:
+    allowed = tuple(sorted(METHODS))
+    if value is None or value == {}:
+        check.error("methods", f"expected at least one method, from: {', '.join(allowed)}")
+        return {}
+    given = check.mapping("methods", value, allowed, what="method")
+    if given is None:
+        return {}
+    dragged = sorted({s.drag for s in sweeps if s.drag != "none"})
+    methods = {}
+    for name, options in given.items():
+        if name not in METHODS:
+            continue
+        resolved = _method_options(check, f"methods.{name}", name, options)
+        if resolved is not None:
+            methods[name] = resolved
+        if name in FRICTIONLESS_ONLY and dragged:
+            laws = ", ".join(dragged)
+            check.error(
+                f"methods.{name}",
+                f"method {name!r} solves only drag 'none'; the sweeps also have {laws}",
+            )
+    return methods
+
+
+def _method_options(check: _Checker, path: str, name: str, options: Any) -> dict | None:
+    options = {} if options is None else options
+    if not isinstance(options, dict):
+        check.error(path, f"expected a mapping of options (or {{}}); got {_show(options)}")
+        return None
+    method = METHODS[name]
+    ok = True
+    for key, item in options.items():
+        try:
+            parse_options(method.Options, name, {key: item})
+        except (TypeError, ValueError) as error:
+            check.error(_join(path, key), str(error))
+            ok = False
+    if not ok:
+        return None
+    return dataclasses.asdict(parse_options(method.Options, name, options))
+
+
+def _compare(check: _Checker, value: Any, methods: dict) -> tuple[tuple[str, str], ...]:
+    if not isinstance(value, list):
+        check.error("compare", f"expected a list of [method, method] pairs; got {_show(value)}")
+        return ()
+    pairs = []
+    for index, pair in enumerate(value):
+        path = f"compare[{index}]"
+        if not (isinstance(pair, list) and len(pair) == 2 and pair[0] != pair[1]):
+            check.error(path, f"expected a pair of two different methods [a, b]; got {_show(pair)}")
+            continue
+        names = [check.string(f"{path}[{k}]", name, tuple(methods)) for k, name in enumerate(pair)]
+        if None not in names:
+            pairs.append((names[0], names[1]))
+    return tuple(dict.fromkeys(pairs))
+
+
+def _figures(check: _Checker, value: Any, methods: dict) -> tuple[str, ...]:
+    if value == "all":
+        value = list(FIGURES)
+    if not isinstance(value, list):
+        check.error(
+            "figures", f"expected a list from {', '.join(FIGURES)} (or 'all'); got {_show(value)}"
+        )
+        return ()
+    figures = []
+    for index, name in enumerate(value):
+        figure = check.string(f"figures[{index}]", name, FIGURES)
+        if figure in ("direct_vs_indirect", "multiplier") and not (
+            "indirect" in methods and any(m in methods for m in DIRECT_METHODS)
+        ):
+            direct = ", ".join(DIRECT_METHODS)
+            check.error(
+                f"figures[{index}]",
+                f"figure {figure!r} needs methods 'indirect' and one of {direct}",
+            )
+        elif figure is not None:
+            figures.append(figure)
+    return tuple(dict.fromkeys(figures))

@@ -1,0 +1,292 @@
+"""The results folder of a study run: atomic per-case files, the summary, and reading it back.
+
+Layout::
+
+    <folder>/run.json               config hash and source, written first; marks the folder
+    <folder>/config.resolved.yaml   the config with ranges expanded and every option filled in
+    <folder>/versions.json          brach_ocp, casadi, Ipopt, Python, numpy
+    <folder>/cases/<case>.json      one summary row per finished case (the completion mark)
+    <folder>/cases/<case>.warm      the warm start the next case of its chain needs (pickle)
+    <folder>/trajectories/<case>.csv  x, y, slope, v, t[, lam]: numpy, pandas, spreadsheets
+    <folder>/summary.csv            every row plus the agreement metrics, assembled at the end
+    <folder>/figures/*.png, *.pdf   and <folder>/report.md
+
+Every file is written to a temporary name and renamed into place (``os.replace``), so a run
+that is killed leaves complete files or none. A case counts as finished when its ``.json``
+exists; that file is written last.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import shutil
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+#: Leading columns of ``summary.csv``; optional and agreement columns follow.
+SUMMARY_COLUMNS = (
+    "case",
+    "drag",
+    "c",
+    "method",
+    "status",
+    "success",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "iterations",
+    "wall_time",
+    "message",
+)
+#: Columns that follow (``first_integral_drift`` only when some case provides it), before the
+#: agreement columns ``<metric>_vs_<method>``.
+TRAILING_COLUMNS = ("warm_start", "first_integral_drift", "trajectory")
+_FLOAT = (
+    "c",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "wall_time",
+    "first_integral_drift",
+)
+_FILES = ("run.json", "config.resolved.yaml", "versions.json", "summary.csv", "report.md")
+_FOLDERS = ("cases", "trajectories", "figures")
+
+
+class StudyError(Exception):
+    """A user error in running a study (a folder conflict, a missing extra): exit code 2."""
+
+
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    with open(temporary, mode, **({} if isinstance(data, bytes) else {"encoding": "utf-8"})) as f:
+        f.write(data)
+    os.replace(temporary, path)
+
+
+def trajectory_csv(columns: dict[str, np.ndarray]) -> str:
+    """CSV text of equal-length columns, every float written exactly (shortest round trip)."""
+    names = list(columns)
+    table = np.column_stack([np.asarray(columns[n], dtype=float) for n in names]).tolist()
+    lines = [",".join(names)] + [",".join(map(repr, row)) for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def versions() -> dict[str, str]:
+    """Versions of brach_ocp, casadi, Ipopt (from casadi's bundled library), Python, numpy."""
+    import casadi
+
+    import brach_ocp
+
+    ipopt = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
+    ipopt_version = ipopt[-1].name.removeprefix("libipopt.so.") if ipopt else "unknown"
+    return {
+        "brach_ocp": brach_ocp.__version__,
+        "casadi": casadi.__version__,
+        "ipopt": ipopt_version,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+
+
+class ResultsFolder:
+    """Read and write one run's folder (see the module docstring for the layout)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.cases = self.path / "cases"
+        self.trajectories = self.path / "trajectories"
+        self.figures = self.path / "figures"
+        self.summary_csv = self.path / "summary.csv"
+        self.report_md = self.path / "report.md"
+        self.run_json = self.path / "run.json"
+        self.config_yaml = self.path / "config.resolved.yaml"
+        self.versions_json = self.path / "versions.json"
+
+    # -- preparing a run -------------------------------------------------------------------
+    def check(self, digest: str, resume: bool, force: bool) -> None:
+        """Refuse to run into a folder holding other results, before anything is written.
+
+        Raises
+        ------
+        StudyError
+            If the folder holds another config's results (or files that are not results),
+            unless ``force``.
+        """
+        if not self.path.exists():
+            return
+        if not self.path.is_dir():
+            raise StudyError(f"{self.path}: exists and is not a folder; choose another --out")
+        if force or not any(self.path.iterdir()):
+            return
+        stored = self.stored_digest()
+        if stored is None:
+            raise StudyError(
+                f"{self.path}: not empty and holds no brach-ocp results; choose another --out "
+                "or pass --force to write into it"
+            )
+        if stored != digest:
+            action = "resume" if resume else "run"
+            raise StudyError(
+                f"{self.path}: holds the results of another config (hash {stored[:12]}, this "
+                f"config {digest[:12]}); refusing to {action} into it: pass --force to replace "
+                "them or choose another --out"
+            )
+
+    def start(self, resolved: dict[str, Any], digest: str, source: str, resume: bool) -> None:
+        """Create the folder and its metadata.
+
+        Earlier results here are cleared unless this resumes the same config; files that are
+        not brach-ocp results are never touched.
+        """
+        stored = self.stored_digest()
+        if stored is not None and not (resume and stored == digest):
+            self.clear()
+        for folder in (self.path, self.cases, self.trajectories, self.figures):
+            folder.mkdir(parents=True, exist_ok=True)
+        for stale in self.cases.glob(".*.tmp"):
+            stale.unlink()
+        atomic_write(
+            self.run_json, json.dumps({"config_hash": digest, "config_file": source}, indent=2)
+        )
+        atomic_write(self.config_yaml, yaml.safe_dump(resolved, sort_keys=False))
+        atomic_write(self.versions_json, json.dumps(versions(), indent=2) + "\n")
+
+    def clear(self) -> None:
+        """Remove what a previous run wrote here (only files this module writes)."""
+        for name in _FILES:
+            (self.path / name).unlink(missing_ok=True)
+        for name in _FOLDERS:
+            shutil.rmtree(self.path / name, ignore_errors=True)
+
+    def stored_digest(self) -> str | None:
+        """The config hash of the results held here, if any."""
+        try:
+            return json.loads(self.run_json.read_text())["config_hash"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
+    # -- cases -----------------------------------------------------------------------------
+    def write_case(
+        self, case: str, row: dict[str, Any], trajectory: str, warm: bytes | None
+    ) -> None:
+        """Write one finished case: warm start, trajectory, then the row (the completion mark)."""
+        if warm is not None:
+            atomic_write(self.cases / f"{case}.warm", warm)
+        if trajectory:
+            atomic_write(self.trajectories / f"{case}.csv", trajectory)
+        atomic_write(self.cases / f"{case}.json", json.dumps(row))
+
+    def finished(self) -> set[str]:
+        """Ids of the finished cases."""
+        return {p.stem for p in self.cases.glob("*.json")} if self.cases.is_dir() else set()
+
+    def warm(self, case: str) -> bytes | None:
+        """The stored warm start written with ``case``, if any."""
+        try:
+            return (self.cases / f"{case}.warm").read_bytes()
+        except OSError:
+            return None
+
+    def drop_warm_starts(self) -> None:
+        """Delete the warm starts once every case is finished (nothing is left to resume)."""
+        for path in self.cases.glob("*.warm"):
+            path.unlink()
+
+    def case_rows(self, cases: Iterable[str]) -> list[dict[str, Any]]:
+        """The stored rows of ``cases``, in that order (finished ones only)."""
+        rows = []
+        for case in cases:
+            path = self.cases / f"{case}.json"
+            if path.exists():
+                rows.append(json.loads(path.read_text()))
+        return rows
+
+    def trajectory(self, case: str) -> dict[str, np.ndarray] | None:
+        """The stored trajectory of ``case`` as columns, or None."""
+        path = self.trajectories / f"{case}.csv"
+        if not path.exists():
+            return None
+        with open(path, encoding="utf-8") as f:
+            names = f.readline().strip().split(",")
+            data = np.loadtxt(f, delimiter=",", ndmin=2)
+        return {name: data[:, k] for k, name in enumerate(names)}
+
+    # -- summary ---------------------------------------------------------------------------
+    def write_summary(self, rows: list[dict[str, Any]]) -> None:
+        """Write ``summary.csv``: the leading columns, then any others in order of appearance."""
+        atomic_write(self.summary_csv, summary_text(rows))
+
+    def read_summary(self) -> list[dict[str, Any]]:
+        """Rows of ``summary.csv`` with numbers and flags typed back.
+
+        Raises
+        ------
+        StudyError
+            If the folder has no summary.
+        """
+        try:
+            text = self.summary_csv.read_text(encoding="utf-8")
+        except OSError:
+            raise StudyError(
+                f"{self.path}: no summary.csv here; is it a finished brach-ocp results folder?"
+            ) from None
+        return [_typed(row) for row in csv.DictReader(io.StringIO(text))]
+
+    def resolved_config(self) -> dict[str, Any]:
+        """The stored ``config.resolved.yaml``.
+
+        Raises
+        ------
+        StudyError
+            If it is missing or unreadable.
+        """
+        try:
+            return yaml.safe_load(self.config_yaml.read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError) as error:
+            raise StudyError(
+                f"{self.config_yaml}: cannot read the resolved config: {error}"
+            ) from None
+
+
+def summary_text(rows: list[dict[str, Any]]) -> str:
+    """CSV text of summary rows (floats exact; missing cells empty)."""
+    present = {key for row in rows for key in row}
+    columns = [
+        c for c in (*SUMMARY_COLUMNS, *TRAILING_COLUMNS) if c in present or c in SUMMARY_COLUMNS
+    ]
+    for row in rows:
+        columns += [key for key in row if key not in columns]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n", restval="")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: repr(float(v)) if isinstance(v, float) else v for k, v in row.items()})
+    return buffer.getvalue()
+
+
+def _typed(row: dict[str, str]) -> dict[str, Any]:
+    typed: dict[str, Any] = {}
+    for key, text in row.items():
+        if key in ("success", "warm_start"):
+            typed[key] = text == "True"
+        elif key == "iterations":
+            typed[key] = int(text) if text else 0
+        elif key in _FLOAT or "_vs_" in key:
+            typed[key] = float(text) if text else math.nan
+        else:
+            typed[key] = text
+    return typed

@@ -1,0 +1,1 @@
+# expect: empty config: expected a mapping with keys

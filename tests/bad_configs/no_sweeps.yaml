@@ -1,0 +1,3 @@
+# expect: sweeps: empty sweep: expected at least one {drag, c} entry
+sweeps: []
+methods: {collocation: {}}

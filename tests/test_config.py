@@ -1,0 +1,179 @@
+"""Study configs: resolution of ranges and defaults, the hash, and every class of bad config."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from brach_ocp.methods import METHODS
+from brach_ocp.model.problem import PAPER_DATA
+from brach_ocp.studies.config import ConfigError, load_config, parse_config
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD_CONFIGS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))
+SHIPPED = sorted((ROOT / "configs").glob("*.yaml"))
+#: Expanded ranges must equal numpy's to the last bit.
+RANGE_TOLERANCE = 0.0
+
+MINIMAL = """
+sweeps:
+  - {drag: linear, c: [0.01]}
+methods: {collocation: {}}
+"""
+
+
+def expected_message(path: Path) -> str:
+    """The message a bad config must produce, from its first line ``# expect: ...``."""
+    first = path.read_text().splitlines()[0]
+    assert first.startswith("# expect: "), f"{path.name}: first line must state the expectation"
+    return first.removeprefix("# expect: ")
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_configs_are_valid(path):
+    config = load_config(path)
+    assert config.laws and config.methods
+    assert config.output.startswith("results/")
+
+
+def test_paper_config_has_the_papers_coefficients():
+    config = load_config(ROOT / "configs" / "paper.yaml")
+    assert config.coefficients("constant") == (1.0, 2.0, 5.0)
+    assert config.coefficients("linear") == (0.005, 0.01, 0.025)
+    assert config.coefficients("quadratic") == (2.5e-5, 5e-5, 1.25e-4)
+    assert list(config.methods) == ["collocation", "indirect", "spline"]
+    assert config.compare == (("collocation", "indirect"), ("collocation", "spline"))
+    for law, c in zip(config.laws, (1.0, 0.005, 2.5e-5), strict=True):
+        problem = config.make_problem(law, c)
+        assert float(problem.drag_law(problem.v0, c)) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_ranges_expand_like_numpy():
+    config = parse_config("""
+sweeps:
+  - {drag: linear, c: {linspace: [0.005, 0.025], count: 5}}
+  - {drag: quadratic, c: {logspace: [1.0e-5, 1.0e-3], count: 3}}
+  - {drag: constant, c: 2}
+methods: {collocation: {}}
+""")
+    assert (
+        np.max(np.abs(np.array(config.coefficients("linear")) - np.linspace(0.005, 0.025, 5)))
+        <= RANGE_TOLERANCE
+    )
+    assert config.coefficients("quadratic") == tuple(np.geomspace(1e-5, 1e-3, 3))
+    assert config.coefficients("constant") == (2.0,)
+
+
+def test_exponents_without_a_dot_are_numbers():
+    config = parse_config(
+        "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
+    )
+    assert config.coefficients("quadratic") == (5e-5, 2e-4)
+    assert config.methods["collocation"]["tol"] == 1e-9
+
+
+def test_defaults_are_filled_in():
+    config = parse_config(MINIMAL, "minimal.yaml")
+    assert config.problem == PAPER_DATA
+    assert config.title == "minimal"
+    assert config.figures == () and config.compare == ()
+    defaults = METHODS["collocation"].Options()
+    assert config.methods["collocation"]["intervals"] == defaults.intervals
+
+
+def test_sweeps_of_one_law_merge_sorted_and_distinct():
+    config = parse_config("""
+sweeps:
+  - {drag: linear, c: [0.02, 0.01]}
+  - {drag: linear, c: [0.01, 0.005]}
+methods: {collocation: {}}
+""")
+    assert config.laws == ("linear",)
+    assert config.coefficients("linear") == (0.005, 0.01, 0.02)
+
+
+def test_drag_none_needs_no_coefficient():
+    config = parse_config("sweeps: [{drag: none}]\nmethods: {analytic: {}}")
+    assert config.coefficients("none") == (0.0,)
+
+
+def test_resolved_config_loads_again_with_the_same_hash():
+    config = load_config(ROOT / "configs" / "paper.yaml")
+    again = parse_config(yaml.safe_dump(config.resolved()), "resolved.yaml")
+    assert again.digest == config.digest
+    assert again.resolved() == config.resolved()
+
+
+def test_hash_follows_the_results_not_the_output():
+    base = parse_config(MINIMAL)
+    assert base.with_output("elsewhere").digest == base.digest
+    assert parse_config(MINIMAL + "title: other\n").digest == base.digest
+    assert parse_config(MINIMAL.replace("0.01", "0.02")).digest != base.digest
+    options = MINIMAL.replace("{collocation: {}}", "{collocation: {intervals: 30}}")
+    assert parse_config(options).digest != base.digest
+
+
+def test_every_problem_of_a_file_is_reported():
+    with pytest.raises(ConfigError) as caught:
+        parse_config(
+            """
+sweeps:
+  - {drag: cubic, c: [1]}
+  - {drag: linear, c: [-1]}
+methods: {colocation: {}}
+figures: [pathz]
+""",
+            "many.yaml",
+        )
+    problems = caught.value.problems
+    assert len(problems) == 4
+    assert "and 3 more problems" in str(caught.value)
+    assert all(p.startswith("many.yaml:") for p in problems)
+
+
+def test_error_location_points_at_the_value():
+    text = "sweeps:\n  - {drag: linear, c: 0.01}\nmethods:\n  collocation:\n    degree: 12\n"
+    with pytest.raises(ConfigError, match=r"^x\.yaml:5:13: methods\.collocation\.degree: "):
+        parse_config(text, "x.yaml")
+
+
+def test_a_missing_file_is_a_config_error():
+    with pytest.raises(ConfigError, match=r"nowhere\.yaml: cannot read the config"):
+        load_config("nowhere.yaml")
+
+
+@pytest.mark.parametrize("path", BAD_CONFIGS, ids=lambda p: p.stem)
+def test_bad_configs_raise_their_message(path):
+    with pytest.raises(ConfigError) as caught:
+        load_config(path)
+    message = str(caught.value)
+    assert expected_message(path) in message
+    assert message.startswith(str(path))
+    assert "\n" not in message
+
+
+def test_bad_configs_cover_every_error_class():
+    names = {p.stem for p in BAD_CONFIGS}
+    required = {
+        "yaml_syntax",
+        "unknown_key",
+        "wrong_type",
+        "negative_coefficient",
+        "nonfinite_coefficient",
+        "unknown_law",
+        "unknown_method",
+        "empty_sweep",
+        "energy_height",
+        "bad_method_option",
+    }
+    assert required <= names
+
+
+def test_nan_coefficient_is_rejected():
+    with pytest.raises(
+        ConfigError, match=r"sweeps\[0\]\.c\[0\]: expected a finite number >= 0; got nan"
+    ):
+        parse_config("sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")
