@@ -9,7 +9,7 @@
   ``λ = -p_v / v`` (model.md), and their difference.
 
 Each is saved as 300 dpi PNG and as PDF (TrueType fonts embedded) under ``figures/``.
-matplotlib is imported only here, with the Agg backend.
+matplotlib is imported only here, and pyplot not at all: figures never touch the caller's backend.
 """
 
 from __future__ import annotations
@@ -116,14 +116,11 @@ def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
     """Draw one job of :func:`figure_jobs`; returns the PNG and PDF paths."""
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     results = ResultsFolder(folder)
     data = StudyData(results)
     kind, law = job
-    with plt.rc_context(STYLE):
-        figure = _BUILDERS[kind](plt, data, law)
+    with matplotlib.rc_context(STYLE):
+        figure = _BUILDERS[kind](_Figures(), data, law)
         figure.tight_layout(pad=0.4)
         name = kind if law is None else f"{kind}_{law}"
         paths = [results.figures / f"{name}.png", results.figures / f"{name}.pdf"]
@@ -132,8 +129,28 @@ def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
             temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
             figure.savefig(temporary, dpi=DPI)
             temporary.replace(path)
-        plt.close(figure)
     return paths
+
+
+class _Figures:
+    """The two pyplot calls the builders need, without pyplot's global state or backend.
+
+    Figures are plain :class:`matplotlib.figure.Figure` objects, saved through the Agg
+    canvas, so drawing never changes the caller's backend (a Jupyter kernel's, say).
+    """
+
+    @staticmethod
+    def subplots(nrows: int = 1, ncols: int = 1, figsize=None, **options):
+        from matplotlib.figure import Figure
+
+        figure = Figure(figsize=figsize)
+        return figure, figure.subplots(nrows, ncols, **options)
+
+    @staticmethod
+    def get_cmap(name: str):
+        import matplotlib
+
+        return matplotlib.colormaps[name]
 
 
 def _label(law: str, c: float, method: str) -> str:
