@@ -1,7 +1,7 @@
 """Publication figures of a study, drawn from its results folder alone (no solving).
 
 * ``paths_<law>``: the optimal paths ``y(x)`` for each coefficient (the paper's Figs 2-4),
-  with the frictionless cycloid for reference;
+  with the frictionless cycloid for reference; ``paths_all``: those panels side by side;
 * ``direct_vs_indirect_<law>``: a direct and the indirect path overlaid, and their difference;
 * ``trends``: minimum time, trough depth ``y0 - min y`` and final speed against ``c``, a
   column per drag law;
@@ -106,7 +106,10 @@ def figure_jobs(folder: ResultsFolder, figures: Sequence[str]) -> list[tuple[str
         if kind == "trends":
             jobs.append(("trends", None))
         elif kind == "paths":
-            jobs += [("paths", law) for law in data.laws if data.rows_of(law, data.primary)]
+            laws = [law for law in data.laws if data.rows_of(law, data.primary)]
+            jobs += [("paths", law) for law in laws]
+            if len([law for law in laws if law != "none"]) > 1:
+                jobs.append(("paths_all", None))
         else:
             jobs += [(kind, law) for law in data.laws if data.pairs(law, "indirect")]
     return jobs
@@ -176,6 +179,27 @@ def _colours(plt, count: int) -> list:
 def _paths(plt, data: StudyData, law: str):
     """Paper Figs 2-4: the optimal paths of one law, one per coefficient."""
     figure, axes = plt.subplots(figsize=(6.0, 3.6))
+    _draw_paths(plt, axes, data, law)
+    axes.set_title(f"Minimum-time paths, {_law_title(law)}, {data.primary}")
+    return figure
+
+
+def _all_paths(plt, data: StudyData, law: None = None):
+    """Figs 2-4 side by side: a panel per drag law, on shared height axes."""
+    laws = [law for law in data.laws if law != "none" and data.rows_of(law, data.primary)]
+    figure, axes = plt.subplots(
+        1, len(laws), figsize=(3.2 * len(laws), 3.4), sharey=True, squeeze=False
+    )
+    for panel, law in zip(axes[0], laws, strict=True):
+        _draw_paths(plt, panel, data, law)
+        panel.set_title(_law_title(law))
+    for panel in axes[0][1:]:
+        panel.set_ylabel("")
+    return figure
+
+
+def _draw_paths(plt, axes, data: StudyData, law: str) -> None:
+    """The paths of ``law`` for each coefficient, their troughs and the cycloid, on ``axes``."""
     rows = _subset(data.rows_of(law, data.primary))
     for row, colour in zip(rows, _colours(plt, len(rows)), strict=True):
         track = data.track(row)
@@ -186,13 +210,8 @@ def _paths(plt, data: StudyData, law: str):
     x = np.linspace(problem.x0, problem.x1, 400)
     axes.plot(x, solve_cycloid(problem).sample(x)["y"], **_REFERENCE, label="no drag (cycloid)")
     axes.plot([problem.x0, problem.x1], [problem.y0, problem.y1], "ks", markersize=4)
-    axes.set(
-        xlabel="horizontal distance x (m)",
-        ylabel="height y (m)",
-        title=f"Minimum-time paths, {_law_title(law)}, {data.primary}",
-    )
+    axes.set(xlabel="horizontal distance x (m)", ylabel="height y (m)")
     axes.legend(loc="best", frameon=False)
-    return figure
 
 
 def _overlay(
@@ -301,6 +320,7 @@ def _trends(plt, data: StudyData, law: None = None):
 
 _BUILDERS = {
     "paths": _paths,
+    "paths_all": _all_paths,
     "direct_vs_indirect": _direct_vs_indirect,
     "trends": _trends,
     "multiplier": _multiplier,

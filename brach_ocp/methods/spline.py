@@ -1,1 +1,474 @@
-"""Placeholder: this method is being written."""
+"""``method="spline"``: the paper's approximate method (section 4), solved by Ipopt.
+
+The unknowns are the ordinates ``ỹ1 … ỹn`` at fixed abscissas (26), uniform in ``x`` by default;
+the end ordinates are ``y0`` and ``y1``. A cubic spline (27)-(28) with **not-a-knot** end
+conditions passes through the ``n + 2`` points. The optimal path is curved at both ends, so the
+natural spline (zero curvature there) would force a wrong end curvature and an O(h²) error near
+the ends, and clamped end slopes are not known in advance. Not-a-knot (third derivative
+continuous at the second and the last-but-one knots) reproduces any cubic exactly and keeps the
+O(h⁴) accuracy of the interpolant up to the ends. The spline's values and slopes (29) are a
+fixed linear map of the ordinates: the knot slopes are ``d = D y`` with ``D`` precomputed, and
+on each interval the cubic is in Hermite form.
+
+The speed equation (30), ``ṽ(x0) = v0``, and the flight time (31) are integrated along ``x`` by
+a fixed-step RK4 written in CasADi (``dv/dx`` and ``dt/dx`` from the model's
+:func:`~brach_ocp.model.dynamics.graph_ode`), with ``substeps`` steps per spline interval; the
+steps end on the knots, so the integrand is smooth on every step. Ipopt minimises the time with
+exact derivatives. The optimal spline is then re-simulated from ``v0`` with at least twice finer
+steps (the dense samples of the solution); if that changes the flight time by more than
+:data:`INTEGRATION_RTOL`, the RK4 did not resolve the path (a steep start with a small ``v0``,
+say) and the solve is reported as :attr:`Status.VERIFICATION_FAILED` (the relative change is
+``stats["integration_error"]``).
+
+The paper's problem has only the ``n`` ordinates as unknowns. It is solved here in lifted form:
+the knot slopes and the speed at the end of every RK4 step are NLP variables too, tied by the
+equality constraints ``d = D y`` and ``w_{j+1} = RK4(w_j)``. Eliminating them gives back the
+paper's problem exactly (same spline, same RK4), while the exact Hessian stays sparse, the
+solver builds fast, and a poor starting path does not make the RK4 cross ``v = 0``. The step
+speeds are bounded below by a small floor (``v > 0``), which the interior-point iterates never
+cross; a solution leaning on that floor is reported as :attr:`Status.SPEED_LIMIT`, not as a
+success.
+
+Everything is scaled as in :mod:`brach_ocp.model.forms` (``ξ = (x - x0) / L``,
+``η = (y - y0) / L``, ``w = v / V`` with ``V = sqrt(v0² + g L)``, ``J = t V / L``) and the
+problem data are NLP parameters, so one solver serves every problem of a drag law and an option
+set.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import cache, lru_cache
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.base import register
+from brach_ocp.methods.direct import ipopt_options
+from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.options import bounded
+from brach_ocp.model.cycloid import solve_cycloid
+from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.dynamics import graph_ode
+from brach_ocp.model.forms import MIN_SCALED_SPEED, PARAMETER_NAMES
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status, failure
+
+#: Relative margin within which the speed floor counts as active.
+_ACTIVE_MARGIN = 1e-3
+#: Largest relative change of the flight time in the re-simulation with finer RK4 steps.
+INTEGRATION_RTOL = 1e-6
+#: Least number of RK4 steps of the re-simulation that gives the dense samples.
+_DENSE_STEPS = 400
+#: Scaled speed below which a starting path counts as too slow (a path may be for the drag).
+_GUESS_SPEED = 0.05
+
+
+@dataclass(frozen=True)
+class SplineOptions:
+    """Options of ``method="spline"``.
+
+    Attributes
+    ----------
+    n : int
+        Number of interior ordinates ``ỹ1 … ỹn`` (26); at least 2, since not-a-knot end
+        conditions need four points.
+    spacing : {"uniform", "cosine"}
+        Abscissas (26): uniform, or ``x̃k = x0 + L (1 - cos(π k / (n + 1))) / 2`` (denser near
+        both ends).
+    substeps : int
+        RK4 steps per spline interval for the speed (30) and time (31) integrals.
+    tol : float
+        Ipopt tolerance.
+    max_iter : int
+        Ipopt iteration limit.
+    """
+
+    n: int = bounded(10, 2, 500)
+    spacing: Literal["uniform", "cosine"] = "uniform"
+    substeps: int = bounded(16, 1, 100)
+    tol: float = bounded(1e-12, 1e-14, 1e-2)
+    max_iter: int = bounded(200, 1, 100000)
+
+
+def abscissas(n: int, spacing: str) -> np.ndarray:
+    """Scaled abscissas ``ξ0 = 0 < ξ1 < … < ξ(n+1) = 1`` of (26)."""
+    k = np.arange(n + 2) / (n + 1)
+    return k if spacing == "uniform" else (1 - np.cos(np.pi * k)) / 2
+
+
+def not_a_knot_slopes(knots: np.ndarray) -> np.ndarray:
+    """Matrix ``D`` with ``d = D y``: the knot slopes of the not-a-knot cubic spline.
+
+    Rows 1 to ``N-2`` are the C² conditions at the interior knots; the first and last rows ask
+    for a continuous third derivative at the second and the last-but-one knots.
+    """
+    h = np.diff(knots)
+    size = len(knots)
+    system, rhs = np.zeros((size, size)), np.zeros((size, size))
+    secant = np.zeros((size - 1, size))  # secant[k] @ y = (y[k+1] - y[k]) / h[k]
+    secant[np.arange(size - 1), np.arange(size - 1)] = -1 / h
+    secant[np.arange(size - 1), np.arange(1, size)] = 1 / h
+    for i in range(1, size - 1):
+        system[i, i - 1 : i + 2] = h[i], 2 * (h[i - 1] + h[i]), h[i - 1]
+        rhs[i] = 3 * (h[i] * secant[i - 1] + h[i - 1] * secant[i])
+    left, right = h[0] + h[1], h[-1] + h[-2]
+    system[0, :2] = h[1], left
+    rhs[0] = ((h[0] + 2 * left) * h[1] * secant[0] + h[0] ** 2 * secant[1]) / left
+    system[-1, -2:] = right, h[-2]
+    rhs[-1] = (h[-1] ** 2 * secant[-2] + (2 * right + h[-1]) * h[-2] * secant[-1]) / right
+    return np.linalg.solve(system, rhs)
+
+
+def hermite_weights(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic Hermite basis on ``[0, 1]`` and its derivative at ``t``, for the data
+    ``(y_k, h d_k, y_{k+1}, h d_{k+1})`` of an interval of width ``h``; dividing the
+    derivative by ``h`` gives the slope (29)."""
+    t = np.asarray(t, dtype=float)[:, None]
+    values = np.hstack(
+        [1 - 3 * t**2 + 2 * t**3, t - 2 * t**2 + t**3, 3 * t**2 - 2 * t**3, t**3 - t**2]
+    )
+    derivatives = np.hstack(
+        [6 * (t**2 - t), 1 - 4 * t + 3 * t**2, 6 * (t - t**2), 3 * t**2 - 2 * t]
+    )
+    return values, derivatives
+
+
+@cache
+def rk4_step(law: DragLaw) -> ca.Function:
+    """One RK4 step of the speed (30) and the time (31) in scaled variables.
+
+    ``(w, η, u, h, p) -> (w_next, ΔJ)``, with ``η, u`` the height and slope at the start, the
+    midpoint and the end of the step and ``u = dy/dx``.
+    """
+    w, h = ca.SX.sym("w"), ca.SX.sym("h")
+    eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    x0, y0, x1, _, v0, g, c = (p[k] for k in range(len(PARAMETER_NAMES)))
+    length = x1 - x0
+    speed = ca.sqrt(v0**2 + g * length)
+
+    def rhs(speed_ratio, k):
+        _, dv_dx, dt_dx = graph_ode(law)(y0 + length * eta[k], speed * speed_ratio, u[k], c, g)
+        return dv_dx * length / speed, dt_dx * speed
+
+    k1 = rhs(w, 0)
+    k2 = rhs(w + h / 2 * k1[0], 1)
+    k3 = rhs(w + h / 2 * k2[0], 1)
+    k4 = rhs(w + h * k3[0], 2)
+    w_next = w + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+    step_time = h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return ca.Function(
+        f"spline_rk4_{law.name}",
+        [w, eta, u, h, p],
+        [w_next, step_time],
+        ["w", "eta", "u", "h", "p"],
+        ["w_next", "dJ"],
+    )
+
+
+@cache
+def _guarded_step(law: DragLaw) -> ca.Function:
+    """An RK4 step for starting guesses: ``(w, η, u, h, p, low) -> (w_next, unresolved)``.
+
+    A step is unresolved if it ends below ``low`` (or at nan) or changes the speed by half or
+    more: the RK4 does not resolve ``v -> 0`` there. The speed then restarts from ``low``.
+    """
+    w, h, low = ca.SX.sym("w"), ca.SX.sym("h"), ca.SX.sym("low")
+    eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    reached = rk4_step(law)(w, eta, u, h, p)[0]
+    resolved = ca.logic_and(reached > low, ca.fabs(reached - w) < w / 2)
+    return ca.Function(
+        f"spline_guess_{law.name}",
+        [w, eta, u, h, p, low],
+        [ca.if_else(resolved, reached, low), 1 - resolved],
+    )
+
+
+class SplineGrid:
+    """The RK4 steps on the spline intervals: ``substeps`` steps per interval.
+
+    Attributes
+    ----------
+    steps : int
+        Number of steps, ``(n + 1) substeps``.
+    h : ndarray
+        Scaled width of every step.
+    positions : ndarray
+        Scaled abscissas of the start, midpoint and end (rows) of every step (columns).
+    """
+
+    def __init__(self, knots: np.ndarray, substeps: int) -> None:
+        self.substeps = substeps
+        self.widths = np.diff(knots)
+        self.steps = len(self.widths) * substeps
+        self.h = np.repeat(self.widths / substeps, substeps)
+        local = np.linspace(0.0, 1.0, 2 * substeps + 1)
+        self.values, self.derivatives = hermite_weights(local)
+        self.positions = self._rows(knots[None, :-1] + local[:, None] * self.widths[None, :])
+
+    def _rows(self, points):
+        """Start, midpoint and end rows of every step from values at the ``2 substeps + 1``
+        local points of every interval (one column per interval)."""
+        rows = [list(range(offset, offset + 2 * self.substeps, 2)) for offset in range(3)]
+        if isinstance(points, np.ndarray):
+            return np.vstack([points[r, :].ravel(order="F") for r in rows])
+        return ca.vertcat(*(ca.vec(points[r, :]).T for r in rows))
+
+    def data(self, ordinates, slopes) -> tuple:
+        """Heights and slopes (29) of the spline at the start, midpoint and end of every step,
+        from its knot ordinates and knot slopes (SX or DM)."""
+        widths = ca.DM(self.widths).T
+        local = ca.vertcat(
+            ordinates[:-1].T, slopes[:-1].T * widths, ordinates[1:].T, slopes[1:].T * widths
+        )
+        spread = ca.repmat(widths, 2 * self.substeps + 1, 1)
+        heights = self._rows(ca.mtimes(self.values, local))
+        return heights, self._rows(ca.mtimes(self.derivatives, local) / spread)
+
+
+class SplineTranscription:
+    """The NLP of section 4 for one drag law and option set; parameters carry the problem.
+
+    Variables: the ordinates ``η_1 … η_n``, the spline's knot slopes ``d_0 … d_{n+1}`` and the
+    speed at the end of every RK4 step, bounded below by the floor. Constraints: ``d = D η``
+    (the not-a-knot map) and the RK4 steps.
+    """
+
+    def __init__(self, law: DragLaw, options: SplineOptions) -> None:
+        self.law, self.options = law, options
+        n = options.n
+        self.knots = abscissas(n, options.spacing)
+        self.slope_map = not_a_knot_slopes(self.knots)
+        self.grid = SplineGrid(self.knots, options.substeps)
+        self.dense = SplineGrid(self.knots, max(2 * options.substeps, -(-_DENSE_STEPS // (n + 1))))
+        self._step = rk4_step(law)
+        self._resimulate = self._step.mapaccum(self.dense.steps)
+        self._guess_sweep = _guarded_step(law).mapaccum(self.grid.steps)
+        self.variables = Layout()
+        eta = self.variables.add("ordinates", n)
+        slopes = self.variables.add("slopes", n + 2)
+        speeds = self.variables.add("speeds", options.substeps, n + 1)
+        p = ca.SX.sym("p", len(PARAMETER_NAMES))
+        length = p[2] - p[0]
+        ordinates = ca.vertcat(0, eta, (p[3] - p[1]) / length)
+        start = p[4] / ca.sqrt(p[4] ** 2 + p[5] * length)
+        heights, steep = self.grid.data(ordinates, slopes)
+        starts = ca.horzcat(start, ca.vec(speeds)[:-1].T)
+        steps = self._step.map(self.grid.steps)
+        ends, step_times = steps(starts, heights, steep, self.grid.h[None, :], p)
+        self.constraints = Layout()
+        self.constraints.add_expression("spline", slopes - ca.mtimes(self.slope_map, ordinates))
+        self.constraints.add_expression("steps", ca.vec(speeds).T - ends)
+        cost = ca.sum2(step_times)
+        self._nlp = {"x": self.variables.vector, "p": p, "f": cost, "g": self.constraints.vector}
+        self._solvers: dict[bool, ca.Function] = {}
+
+    @property
+    def key(self) -> tuple:
+        """Identity of this transcription (law and options)."""
+        return ("spline", self.law, self.options)
+
+    def solver(self, warm: bool) -> ca.Function:
+        """The Ipopt solver, cold or warm (from given primal-dual values), built on first use."""
+        if warm not in self._solvers:
+            options = ipopt_options(self.options.tol, self.options.max_iter, warm)
+            # floor multipliers from mu / slack: unit values on the many inactive speed floors
+            # would start Ipopt with a large dual infeasibility
+            options["ipopt.bound_mult_init_method"] = "mu-based"
+            name = f"spline_{self.law.name}_{'warm' if warm else 'cold'}"
+            self._solvers[warm] = ca.nlpsol(name, "ipopt", self._nlp, options)
+        return self._solvers[warm]
+
+    def _step_values(self, grid: SplineGrid, problem: Problem, eta: np.ndarray) -> tuple:
+        """Knot slopes, and heights and slopes on ``grid``, for scaled interior ``eta``."""
+        end = (problem.y1 - problem.y0) / problem.length
+        ordinates = np.concatenate([[0.0], np.ravel(eta), [end]])
+        slopes = self.slope_map @ ordinates
+        heights, steep = grid.data(ca.DM(ordinates), ca.DM(slopes))
+        return slopes, np.array(heights), np.array(steep)
+
+    def _blocks(self, problem: Problem, eta: np.ndarray) -> tuple[dict[str, np.ndarray], bool]:
+        """Primal values for interior ordinates ``eta``: knot slopes by ``D``, speeds by RK4.
+
+        Also says whether the path is too slow (see :func:`_guarded_step`).
+        """
+        slopes, heights, steep = self._step_values(self.grid, problem, eta)
+        start = problem.v0 / problem.speed_scale
+        low = min(_GUESS_SPEED, start / 2)
+        speeds, unresolved = self._guess_sweep(
+            start, heights, steep, self.grid.h[None, :], problem.parameters, low
+        )
+        blocks = {"ordinates": eta[:, None], "slopes": slopes[:, None]}
+        blocks["speeds"] = np.array(speeds).reshape((self.options.substeps, -1), order="F")
+        return blocks, bool(np.any(np.array(unresolved)))
+
+    def start(self, problem: Problem, warm: Solution | None) -> tuple:
+        """Primal values, duals (or None) and the kind of start.
+
+        The primal-dual point of ``warm`` if it came from this transcription; else ``warm``'s
+        path (a graph over increasing ``x``) interpolated at the knots if it is a success for
+        the same drag law; else the frictionless cycloid, or the chord if drag makes the
+        cycloid too slow.
+        """
+        nlp = warm.extras.get("nlp") if warm is not None else None
+        if nlp is not None and nlp["key"] == self.key:
+            return nlp["w"], (nlp["lam_w"], nlp["lam_g"]), "primal-dual"
+        x = problem.x0 + problem.length * self.knots[1:-1]
+        if _usable_path(warm, problem):
+            candidates = [("path", np.interp(x, warm.x, warm.y))]
+        else:
+            chord = np.interp(x, [problem.x0, problem.x1], [problem.y0, problem.y1])
+            candidates = [("cycloid", solve_cycloid(problem).sample(x)["y"]), ("chord", chord)]
+        for kind, y in candidates:
+            blocks, slow = self._blocks(problem, (y - problem.y0) / problem.length)
+            if not slow:
+                return self.variables.pack(blocks), None, kind
+        return self.variables.pack(blocks), None, kind
+
+    def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
+        """Minimise the flight time (31) for ``problem``, warm-started from ``warm``."""
+        guess, duals, kind = self.start(problem, warm)
+        free = -np.inf
+        floor = {"ordinates": free, "slopes": free, "speeds": MIN_SCALED_SPEED}
+        arguments = {
+            "x0": guess,
+            "p": problem.parameters,
+            "lbx": self.variables.pack(floor),
+            "lbg": 0.0,
+            "ubg": 0.0,
+        }
+        if duals is not None:
+            arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
+        solver = self.solver(duals is not None)
+        begin = time.perf_counter()
+        result = solver(**arguments)
+        wall = time.perf_counter() - begin
+        stats = solver.stats()
+        info = {
+            "iterations": int(stats.get("iter_count", 0)),
+            "wall_time": wall,
+            "return_status": stats.get("return_status", ""),
+            "solver_success": bool(stats.get("success", False)),
+            "start": kind,
+            "warm_start": duals is not None,
+            "n": self.options.n,
+            "substeps": self.options.substeps,
+        }
+        return self._solution(problem, method, result, info)
+
+    def _samples(self, problem: Problem, eta: np.ndarray) -> dict[str, np.ndarray]:
+        """Dense physical samples at the step ends of ``self.dense``: the spline, and the speed
+        and time re-simulated from ``v0`` by that finer RK4."""
+        _, heights, steep = self._step_values(self.dense, problem, eta)
+        start = problem.v0 / problem.speed_scale
+        speeds, step_times = self._resimulate(
+            start, heights, steep, self.dense.h[None, :], problem.parameters
+        )
+        length, speed = problem.length, problem.speed_scale
+        return {
+            "x": problem.x0 + length * np.append(self.dense.positions[0], 1.0),
+            "y": problem.y0 + length * np.append(heights[0], heights[2, -1]),
+            "v": speed * np.append(start, np.array(speeds).ravel()),
+            "t": length / speed * np.append(0.0, np.cumsum(np.array(step_times).ravel())),
+            "slope": np.append(steep[0], steep[2, -1]),
+        }
+
+    def _solution(self, problem: Problem, method: str, result, info: dict) -> Solution:
+        """The solution, or a failure if Ipopt failed, the speed leans on its floor or the
+        re-simulation disagrees with the NLP's RK4."""
+        blocks = self.variables.unpack(result["x"])
+        samples = self._samples(problem, blocks["ordinates"])
+        cost = float(result["f"])
+        resimulated = samples["t"][-1] * problem.speed_scale / problem.length
+        info["integration_error"] = float(abs(resimulated - cost) / abs(cost))
+        least = min(np.min(blocks["speeds"]), np.min(samples["v"]) / problem.speed_scale)
+        status, message = _status(info, least)
+        if status is not Status.SOLVED:
+            return failure(problem, method, status, message, **info)
+        duals = {
+            "lam_w": np.array(result["lam_x"]).ravel(),
+            "lam_g": np.array(result["lam_g"]).ravel(),
+        }
+        return Solution(
+            problem=problem,
+            method=method,
+            status=status,
+            message=message,
+            final_time=cost * problem.length / problem.speed_scale,
+            lam=None,
+            stats=info,
+            extras={
+                "nlp": {"key": self.key, "w": np.array(result["x"]).ravel(), **duals},
+                "knots": problem.x0 + problem.length * self.knots,
+                "ordinates": problem.y0 + problem.length * blocks["ordinates"].ravel(),
+            },
+            **samples,
+        )
+
+
+def _usable_path(warm: Solution | None, problem: Problem) -> bool:
+    """True if ``warm`` is a solved graph ``y(x)`` (``x`` increasing) for the same drag law."""
+    return (
+        warm is not None
+        and warm.success
+        and warm.problem.drag_law == problem.drag_law
+        and bool(np.all(np.diff(warm.x) > 0))
+    )
+
+
+def _status(info: dict, least_speed: float) -> tuple[Status, str]:
+    """Ipopt's verdict, then the speed floor ``v -> 0`` (``least_speed`` is scaled), then the
+    integration check: the flight time re-simulated with finer RK4 steps."""
+    reason = info["return_status"]
+    if not info["solver_success"]:
+        if reason == "Maximum_Iterations_Exceeded":
+            return Status.NOT_CONVERGED, f"Ipopt failed: {reason}"
+        return Status.SOLVER_FAILED, f"Ipopt failed: {reason}"
+    if not least_speed > MIN_SCALED_SPEED * (1 + _ACTIVE_MARGIN):
+        return Status.SPEED_LIMIT, (
+            "the speed reaches its floor v -> 0 on the spline path: the drag is too strong or "
+            "the target too high for this start"
+        )
+    if not info["integration_error"] <= INTEGRATION_RTOL:
+        return Status.VERIFICATION_FAILED, (
+            f"the RK4 with substeps = {info['substeps']} does not resolve the speed along this "
+            f"path: a finer re-simulation changes the flight time by "
+            f"{info['integration_error']:.1e} (relative, allowed {INTEGRATION_RTOL:g}); raise "
+            "substeps or use spacing='cosine'"
+        )
+    return Status.SOLVED, f"Ipopt: {reason}"
+
+
+@lru_cache(maxsize=64)
+def spline_transcription(law: DragLaw, options: SplineOptions) -> SplineTranscription:
+    """The transcription for ``law`` and ``options``, built once and reused."""
+    return SplineTranscription(law, options)
+
+
+@register
+class Spline:
+    """``method="spline"``: the paper's section 4, a cubic spline through ``n`` ordinates."""
+
+    name = "spline"
+    Options = SplineOptions
+
+    def solve(
+        self, problem: Problem, options: SplineOptions, initial_guess: Solution | None
+    ) -> Solution:
+        """Build (or reuse) the transcription and solve ``problem``; needs ``v0 > 0``."""
+        if problem.v0 <= 0:
+            return failure(
+                problem,
+                self.name,
+                Status.UNSUPPORTED,
+                f"method 'spline' integrates the speed along x and needs v0 > 0; got v0 = "
+                f"{problem.v0:g} (the path starts vertically): use method='collocation' with "
+                "form='time'",
+            )
+        return spline_transcription(problem.drag_law, options).solve(
+            problem, self.name, initial_guess
+        )
