@@ -7,10 +7,13 @@ Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirec
 from __future__ import annotations
 
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 
@@ -110,6 +113,55 @@ def bench_spline() -> None:
     )
 
 
+SWEEP_CASES = 1000
+
+
+def bench_cli() -> None:
+    """Issue 4: the paper study from process start, as a user runs it."""
+    with tempfile.TemporaryDirectory() as folder:
+        for workers in (2, 1):
+            out = Path(folder) / f"paper-{workers}"
+            command = [
+                "brach-ocp",
+                "run",
+                "configs/paper.yaml",
+                "--out",
+                str(out),
+                "--quiet",
+                "--workers",
+                str(workers),
+            ]
+            elapsed = timed(partial(subprocess.run, command, check=True))
+            bar = "<= 10" if workers == 2 else "(serial)"
+            row(f"brach-ocp run configs/paper.yaml, {workers} worker(s), wall", elapsed, "s", bar)
+
+
+def bench_sweep() -> None:
+    """Issue 4: a 1,000-coefficient collocation sweep of one law, 2 workers and serial."""
+    for accuracy in (1e-8, 0.0):
+        with tempfile.TemporaryDirectory() as folder:
+            config_path = Path(folder) / "sweep.yaml"
+            config_path.write_text(
+                "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81}\n"
+                "sweeps: [{drag: linear, c: {linspace: [0.001, 0.03], "
+                f"count: {SWEEP_CASES}}}}}]\n"
+                f"methods: {{collocation: {{accuracy: {accuracy}}}}}\nfigures: []\n"
+            )
+            config = bo.load_config(config_path)
+            for workers in (2, 1):
+                out = Path(folder) / f"out-{workers}"
+                start = time.perf_counter()
+                bo.run_study(config, out=out, workers=workers)
+                rate = SWEEP_CASES / (time.perf_counter() - start)
+                bar = ">= 250" if workers == 2 else "(serial)"
+                row(
+                    f"1000-case sweep, accuracy={accuracy:g}, {workers} worker(s)",
+                    rate,
+                    "cases/s",
+                    bar,
+                )
+
+
 ROBUST_SAMPLE = 200
 AGREEMENT = 1e-6  # a success that disagrees with a second method by more is wrong
 
@@ -159,6 +211,8 @@ SECTIONS = {
     "direct": bench_direct,
     "indirect": bench_indirect,
     "spline": bench_spline,
+    "cli": bench_cli,
+    "sweep": bench_sweep,
     "robust": bench_robust,
 }
 
@@ -170,5 +224,5 @@ def main(names: list[str]) -> None:
         SECTIONS[name]()
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # the process pool of run_study needs this guard
     main(sys.argv[1:])

@@ -124,7 +124,8 @@ def test_every_figure_is_a_valid_image(paper_run):
     import matplotlib.image
 
     laws = ("constant", "linear", "quadratic")
-    names = ["trends"] + [f"{kind}_{law}" for kind in FIGURES if kind != "trends" for law in laws]
+    names = ["trends", "paths_all"]
+    names += [f"{kind}_{law}" for kind in FIGURES if kind != "trends" for law in laws]
     for name in names:
         png, pdf = paper_run / "figures" / f"{name}.png", paper_run / "figures" / f"{name}.pdf"
         assert png.read_bytes()[:8] == PNG_MAGIC, name
@@ -190,7 +191,7 @@ def test_plot_redraws_without_solving(paper_run, monkeypatch, capsys):
     target.unlink()
     assert run("plot", paper_run, "--workers", 1, "--figures", "paths") == 0
     assert target.read_bytes()[:8] == PNG_MAGIC
-    assert "6 figure files" in capsys.readouterr().out
+    assert "8 figure files" in capsys.readouterr().out  # three laws and paths_all, PNG and PDF
 
 
 # -- execution modes and resume ------------------------------------------------------------
