@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import brach_ocp as bo
-from brach_ocp.methods.collocation import CollocationOptions, CollocationTranscription
+from brach_ocp.methods.collocation import CollocationTranscription, Grid
 from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
 
@@ -37,46 +37,42 @@ def row(name: str, value: float, unit: str, bar: str) -> None:
     print(f"{name:<58} {value:>12.4g} {unit:<8} {bar}")
 
 
+#: The grid every default solve of the paper's cases ends on (two levels: 10, then 20).
+DEFAULT_GRID = Grid("graph", 20, 3, "legendre", 1e-10, 500)
+#: Labels and options of the two ways of solving: one NLP on the default grid, or the default
+#: accuracy control (a coarse level and the default grid, their change as the error estimate).
+SOLVE_MODES = (
+    ("one NLP on the 20-interval grid, accuracy=0", {"intervals": 20, "accuracy": 0.0}),
+    ("default: levels 10 and 20, accuracy 1e-8", {}),
+)
+
+
 def bench_direct() -> None:
     """Issue 2: build time, warm-started solve, sweep rate, and the classic benchmark."""
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
-    options = CollocationOptions(tol=1e-10)
     row(
-        "collocation build (graph form, default grid)",
-        timed(lambda: CollocationTranscription(GraphForm(problem.drag_law), options)),
+        "collocation build (graph form, 20 intervals)",
+        timed(partial(CollocationTranscription, GraphForm(problem.drag_law), DEFAULT_GRID)),
         "s",
         "<= 0.5",
     )
-    for label, accuracy in (("one NLP solve, accuracy=0", 0.0), ("default accuracy 1e-8", 1e-8)):
-        previous = bo.solve(problem, "collocation", accuracy=accuracy)
+    for label, options in SOLVE_MODES:
+        previous = bo.solve(problem, "collocation", **options)
         times = [
-            timed(partial(bo.solve, problem, "collocation", previous, accuracy=accuracy))
+            timed(partial(bo.solve, problem, "collocation", previous, **options))
             for _ in range(REPEATS)
         ]
-        row(
-            f"collocation warm-started solve ({label}), median",
-            statistics.median(times) * 1e3,
-            "ms",
-            "<= 5" if not accuracy else "(two mesh levels)",
-        )
-        coefficients = np.linspace(0.0, 1.25e-4, 100)
+        row(f"warm-started solve ({label}), median", statistics.median(times) * 1e3, "ms", "<= 5")
         start = time.perf_counter()
         solution = None
-        for c in coefficients:
-            solution = bo.solve(
-                problem.with_(c=float(c)), "collocation", initial_guess=solution, accuracy=accuracy
-            )
-        rate = len(coefficients) / (time.perf_counter() - start)
-        row(f"100-point sweep of c (quadratic, {label})", rate, "solves/s", ">= 150")
+        for c in np.linspace(0.0, 1.25e-4, 100):
+            solution = bo.solve(problem.with_(c=float(c)), "collocation", solution, **options)
+        rate = 100 / (time.perf_counter() - start)
+        row(f"100-point sweep of c, quadratic ({label})", rate, "solves/s", ">= 150")
     benchmark = bo.Problem.benchmark()
     bo.solve(benchmark, "collocation", form="time")
-    times = [timed(lambda: bo.solve(benchmark, "collocation", form="time")) for _ in range(10)]
-    row(
-        "classic benchmark (0,10)->(10,5), time form, cold",
-        statistics.median(times) * 1e3,
-        "ms",
-        "(reported)",
-    )
+    times = [timed(partial(bo.solve, benchmark, "collocation", form="time")) for _ in range(10)]
+    row("classic benchmark (0,10)->(10,5), cold", statistics.median(times) * 1e3, "ms", "")
 
 
 def bench_indirect() -> None:

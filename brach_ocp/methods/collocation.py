@@ -36,15 +36,17 @@ class CollocationOptions(DirectOptions):
     Attributes
     ----------
     intervals : int
-        Number of mesh intervals ``N`` of the first level (uniform in ``x``, or in scaled
-        time); finer levels place theirs where the local error is (:func:`refined_mesh`).
+        Number of mesh intervals ``N`` of the first, coarsest level (uniform in ``x``, or in
+        scaled time); finer levels place theirs where the local error is
+        (:func:`refined_mesh`). With the default accuracy the answer comes from a finer level
+        (20 intervals for the paper's cases); with ``accuracy=0``, from this one.
     degree : int
         Collocation polynomial degree, 1 to 9.
     points : {"legendre", "radau"}
         Collocation points.
     """
 
-    intervals: int = bounded(20, 1, 5000)
+    intervals: int = bounded(10, 1, 5000)
     degree: int = bounded(3, 1, 9)
     points: Literal["legendre", "radau"] = "legendre"
 
@@ -224,7 +226,7 @@ class CollocationTranscription(DirectTranscription):
         mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         parameters = np.concatenate([problem.parameters, mesh])
         lower, upper = self.bounds(problem)
-        start = self._matching_start(warm)
+        start = self.matching_start(warm)
         if start is not None:
             duals = (start["lam_w"], start["lam_g"])
             result = self.run(problem, lower, upper, start["w"], duals, parameters)
@@ -233,7 +235,7 @@ class CollocationTranscription(DirectTranscription):
             result = self.run(problem, lower, upper, guess, parameters=parameters)
         return self._solution(problem, method, result, mesh)
 
-    def _matching_start(self, warm: Solution | None) -> dict | None:
+    def matching_start(self, warm: Solution | None) -> dict | None:
         """Primal-dual values of ``warm`` (or of its coarser level) from this transcription.
 
         The mesh may differ: it is a parameter, like ``c``, and the point stays a good start.
@@ -401,15 +403,17 @@ class Collocation:
             grid = Grid(
                 form, intervals, options.degree, options.points, options.tol, options.max_iter
             )
-            mesh = None
-            if coarse is not None:
+            transcription = collocation_transcription(problem.drag_law, grid)
+            mesh, warm = None, transcription.matching_start(initial_guess)
+            if warm is not None:  # a sweep keeps the mesh of its neighbour: a true warm start
+                mesh = warm["mesh"]
+            elif coarse is not None:
                 mesh = refined_mesh(
                     coarse.extras["nlp"]["mesh"],
                     coarse.extras["error_indicator"],
                     intervals,
                     options.degree + 1,
                 )
-            transcription = collocation_transcription(problem.drag_law, grid)
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
         return refinement_ladder(problem, options, attempt, initial_guess)

@@ -207,6 +207,9 @@ def multiplier_from_costate(form: Form, problem: Problem, costate, speeds) -> np
         return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
 
 
+#: Successive failed levels after which the ladder gives up on a form.
+FAILURES_TO_DROP_A_FORM = 2
+
 Attempt = Callable[[str, int, "Solution | None"], "Solution"]
 
 
@@ -219,7 +222,8 @@ def refinement_ladder(
     that form, or None). Each level doubles the intervals. Its error estimate is the larger of
     its re-simulation mismatch and the change of the final time from the previous level.
     Forms (``preferred_forms``) are tried in order; within a level, the first whose
-    re-simulation meets ``accuracy`` ends the level; a form that fails is dropped. Every attempt
+    re-simulation meets ``accuracy`` ends the level; a form that fails on two successive levels
+    is dropped (a coarse grid may fail where a finer one succeeds). Every attempt
     is recorded in ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate
     solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success.
     """
@@ -227,13 +231,17 @@ def refinement_ladder(
     coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
     best, solution, intervals = None, None, options.intervals
     finest = max(options.max_intervals, 2 * options.intervals)
+    failures = dict.fromkeys(coarser, 0)
     while coarser and intervals <= finest:
         for form in list(coarser):
             solution = _level(attempt, form, intervals, coarser[form])
             attempts.append(_attempt_record(form, intervals, solution))
             if not solution.success:
-                del coarser[form]
+                failures[form] += 1
+                if failures[form] >= FAILURES_TO_DROP_A_FORM:
+                    del coarser[form]
                 continue
+            failures[form] = 0
             coarser[form] = solution
             estimate = solution.stats["error_estimate"]
             if not options.accuracy or (
@@ -246,6 +254,8 @@ def refinement_ladder(
                 break
         intervals *= 2
     if best is None:
+        tried = ", ".join(f"{a['form']}/{a['intervals']}: {a['status']}" for a in attempts)
+        solution.message = f"{solution.message} (every attempt failed: {tried})"
         return _with_attempts(solution, attempts)
     best.status = Status.NOT_CONVERGED
     best.message = (

@@ -61,7 +61,7 @@ class MultipleShootingOptions(DirectOptions):
         CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
     """
 
-    intervals: int = bounded(30, 1, 5000)
+    intervals: int = bounded(15, 1, 5000)
     integrator: Literal["rk", "cvodes"] = "rk"
     steps: int = bounded(2, 1, 1000)
     control: Literal["linear", "constant"] = "linear"
