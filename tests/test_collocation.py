@@ -113,3 +113,11 @@ def test_energy_infeasible_cases_fail_before_solving(problem, status):
     solution = bo.solve(problem, "collocation")
     assert not solution.success and solution.status is status
     assert solution.iterations == 0
+
+
+def test_a_start_from_the_other_form_is_accepted():
+    problem = paper_problem("constant", 9.9)
+    graph = bo.solve(problem, "collocation", form="graph")
+    time = bo.solve(problem, "collocation", form="time", initial_guess=graph)
+    assert graph.success and time.success, (graph.message, time.message)
+    assert time.final_time == pytest.approx(graph.final_time, rel=FORMS_AGREE_TOL)

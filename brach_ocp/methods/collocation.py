@@ -186,9 +186,9 @@ class CollocationTranscription(DirectTranscription):
         return self.variables.pack(sides[0]), self.variables.pack(sides[1])
 
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
-        """A start on ``mesh``: the coarser solution ``coarse`` interpolated, or the cycloid."""
+        """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid."""
         tau_nodes, tau_inner = self.tau_points(mesh)
-        if coarse is not None and "scaled" in coarse.extras:
+        if coarse is not None and coarse.extras.get("nlp", {}).get("form") == self.form.name:
             scaled = coarse.extras["scaled"]
 
             def sample(tau):
@@ -296,6 +296,7 @@ class CollocationTranscription(DirectTranscription):
             extras={
                 "nlp": {
                     "key": self.key,
+                    "form": self.form.name,
                     "mesh": mesh,
                     "w": result.w,
                     "lam_w": result.lam_w,
