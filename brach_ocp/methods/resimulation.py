@@ -13,7 +13,7 @@ import numpy as np
 from brach_ocp.model.forms import PARAMETER_NAMES, Form
 
 #: RK4 sub-steps per collocation interval.
-SUBSTEPS = 16
+SUBSTEPS = 8
 
 
 def _lagrange_row(roots: np.ndarray, point: float) -> np.ndarray:
