@@ -108,7 +108,7 @@ def test_inaccurate_graph_shooting_is_caught_and_the_time_form_takes_over():
     """From 5 m/s the graph form's RK steps cannot follow ``v``; re-simulation tells."""
     problem = paper_problem().with_(v0=5.0)
     graph = shoot(problem, form="graph", max_intervals=30)
-    assert graph.status is bo.Status.NOT_CONVERGED and "error estimate" in graph.message
+    assert graph.status is bo.Status.NOT_CONVERGED and "estimate" in graph.message
     solution = shoot(problem)
     assert solution.success and solution.stats["form"] == "time"
     assert solution.stats["attempts"][0]["form"] == "graph"

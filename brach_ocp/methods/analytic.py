@@ -45,18 +45,48 @@ class Analytic:
                 f"method 'analytic' solves only the frictionless case; got drag "
                 f"{problem.drag_name!r} with c = {problem.c:g}",
             )
-        cycloid = solve_cycloid(problem)
+        try:
+            cycloid = solve_cycloid(problem)
+        except ValueError as error:
+            return failure(problem, self.name, Status.NOT_CONVERGED, str(error))
         x = np.linspace(problem.x0, problem.x1, options.samples)
         sample = cycloid.sample(x)
+        status, message = _verify(problem, cycloid)
         return Solution(
             problem=problem,
             method=self.name,
-            status=Status.SOLVED,
-            message=f"cycloid a = {cycloid.a:.12g} m, phi from {cycloid.phi0:.12g} to "
-            f"{cycloid.phi1:.12g}",
+            status=status,
+            message=message,
             final_time=cycloid.final_time,
             x=x,
             **sample,
             stats={"iterations": 0},
             extras={"cycloid": cycloid},
         )
+
+
+#: Relative miss of the end data (heights and speed over the energy drop, span over L) above
+#: which a computed arc is not accepted.
+END_TOL = 1e-9
+
+
+def _verify(problem: Problem, cycloid) -> tuple[Status, str]:
+    """SOLVED if the arc meets both end heights, the span and ``v0``; else why not."""
+    errors = cycloid.end_errors(problem)
+    height = max(problem.energy_height - min(problem.y0, problem.y1), problem.length)
+    speed = np.sqrt(2 * problem.g * height)
+    relative = {
+        "y0": errors["y0"] / height,
+        "y1": errors["y1"] / height,
+        "span": errors["span"] / problem.length,
+        "v0": errors["v0"] / speed,
+    }
+    worst = max(relative, key=relative.get)
+    if relative[worst] > END_TOL:
+        return Status.VERIFICATION_FAILED, (
+            f"the cycloid misses {worst} by {relative[worst]:.1e} (relative), more than "
+            f"{END_TOL:.0e}: the arc is too ill-conditioned for double precision"
+        )
+    return Status.SOLVED, (
+        f"cycloid a = {cycloid.a:.12g} m, phi from {cycloid.phi0:.12g} to {cycloid.phi1:.12g}"
+    )

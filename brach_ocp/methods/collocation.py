@@ -269,6 +269,9 @@ class CollocationTranscription(DirectTranscription):
         }
 
     def _solution(self, problem: Problem, method: str, result, mesh) -> Solution:
+        if not result.stats["solver_success"]:
+            message = f"Ipopt failed: {result.stats['return_status']}"
+            return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
         blocks = self.variables.unpack(result.w)
         free_speeds = np.concatenate([blocks["nodes"][-1, 1:], blocks["inner"][-1]])
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])

@@ -117,7 +117,23 @@ class DirectTranscription:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
         solver = self._solvers[duals is not None]
         start = time.perf_counter()
-        result = solver(**arguments)
+        try:
+            result = solver(**arguments)
+        except RuntimeError as error:  # an integrator inside the NLP (CVODES) gave up
+            reason = str(error).strip().splitlines()[-1][:200]
+            return NlpResult(
+                w=np.asarray(guess, dtype=float),
+                lam_w=np.zeros(len(lower)),
+                lam_g=np.zeros(self.constraints.size),
+                cost=float("nan"),
+                stats={
+                    "iterations": 0,
+                    "wall_time": time.perf_counter() - start,
+                    "return_status": f"evaluation error: {reason}",
+                    "solver_success": False,
+                    "warm_start": duals is not None,
+                },
+            )
         wall = time.perf_counter() - start
         stats = dict(solver.stats())
         return NlpResult(
@@ -193,6 +209,8 @@ def resimulation_error(form: Form, problem: Problem, cost: float, end, resimulat
     The cost mismatch plus the miss of the fixed end values, turned into time at the final
     speed (``Δτ = ΔX / W`` in scaled units), relative to the cost.
     """
+    if not (np.isfinite(cost) and cost > 0 and np.all(np.isfinite(end))):
+        return float("inf")
     target = form.bounds(problem)["final"]
     fixed = ~np.isnan(target)
     miss = float(np.max(np.abs(end[fixed] - target[fixed])))
@@ -207,6 +225,9 @@ def multiplier_from_costate(form: Form, problem: Problem, costate, speeds) -> np
         return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)
 
 
+#: Largest relative change of the final time by re-simulation that a single level
+#: (``accuracy = 0``) may show and still count as solved.
+VERIFICATION_TOL = 1e-6
 #: Successive failed levels after which the ladder gives up on a form.
 FAILURES_TO_DROP_A_FORM = 2
 
@@ -231,12 +252,13 @@ def refinement_ladder(
     coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
     best, solution, intervals = None, None, options.intervals
     finest = max(options.max_intervals, 2 * options.intervals)
-    failures = dict.fromkeys(coarser, 0)
+    failures, failed = dict.fromkeys(coarser, 0), []
     while coarser and intervals <= finest:
         for form in list(coarser):
-            solution = _level(attempt, form, intervals, coarser[form])
+            solution = _level(attempt, form, intervals, coarser[form], not options.accuracy)
             attempts.append(_attempt_record(form, intervals, solution))
             if not solution.success:
+                failed.append(solution)
                 failures[form] += 1
                 if failures[form] >= FAILURES_TO_DROP_A_FORM:
                     del coarser[form]
@@ -254,27 +276,69 @@ def refinement_ladder(
                 break
         intervals *= 2
     if best is None:
-        tried = ", ".join(f"{a['form']}/{a['intervals']}: {a['status']}" for a in attempts)
-        solution.message = f"{solution.message} (every attempt failed: {tried})"
-        return _with_attempts(solution, attempts)
+        return _with_attempts(_most_telling(failed, attempts), attempts)
     best.status = Status.NOT_CONVERGED
-    best.message = (
-        f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
-        f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} intervals)"
-    )
+    if "coarser" in best.extras:
+        best.message = (
+            f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
+            f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
+            "intervals)"
+        )
+    else:
+        best.message = (
+            f"no second mesh level solved to estimate the error against accuracy "
+            f"{options.accuracy:.1e} (finest mesh allowed: {finest} intervals)"
+        )
     return _with_attempts(best, attempts)
 
 
-def _level(attempt: Attempt, form: str, intervals: int, coarse: Solution | None) -> Solution:
-    """Solve one level; its estimate includes the change from the ``coarse`` level."""
+def _level(
+    attempt: Attempt, form: str, intervals: int, coarse: Solution | None, single: bool
+) -> Solution:
+    """Solve one level; its estimate includes the change from the ``coarse`` level.
+
+    A ``single`` level (``accuracy = 0``: no second level to compare with) must at least pass
+    the re-simulation check to :data:`VERIFICATION_TOL`.
+    """
     solution = attempt(form, intervals, coarse)
     solution.stats["resimulation_estimate"] = solution.stats.get("error_estimate", np.nan)
+    if (
+        solution.success
+        and single
+        and not solution.stats["resimulation_estimate"] <= VERIFICATION_TOL
+    ):
+        solution.status = Status.VERIFICATION_FAILED
+        solution.message = (
+            f"re-simulating the solved control changes the final time by "
+            f"{solution.stats['resimulation_estimate']:.1e} (relative), more than "
+            f"{VERIFICATION_TOL:.0e}: the grid does not resolve the path"
+        )
     if solution.success and coarse is not None:
         change = abs(solution.final_time - coarse.final_time) / solution.final_time
         solution.stats["error_estimate"] = max(solution.stats["error_estimate"], change)
         coarse.extras.pop("coarser", None)
         solution.extras["coarser"] = coarse
     return solution
+
+
+#: Failure statuses from the most to the least telling about the case itself.
+_DIAGNOSIS_ORDER = (
+    Status.SPEED_LIMIT,
+    Status.VERTICAL_TANGENT,
+    Status.UNSUPPORTED,
+    Status.VERIFICATION_FAILED,
+    Status.NOT_CONVERGED,
+    Status.SOLVER_FAILED,
+)
+
+
+def _most_telling(failed: list[Solution], attempts: list[dict]) -> Solution:
+    """The failure that says most about the case, its message listing every attempt."""
+    rank = {status: k for k, status in enumerate(_DIAGNOSIS_ORDER)}
+    chosen = min(failed, key=lambda solution: rank.get(solution.status, len(rank)))
+    tried = ", ".join(f"{a['form']}/{a['intervals']}: {a['status']}" for a in attempts)
+    chosen.message = f"{chosen.message} (every attempt failed: {tried})"
+    return chosen
 
 
 def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:

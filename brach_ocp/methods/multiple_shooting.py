@@ -237,6 +237,9 @@ class MultipleShootingTranscription(DirectTranscription):
         return estimate, float(lowest[0])
 
     def _solution(self, problem: Problem, method: str, result: NlpResult) -> Solution:
+        if not result.stats["solver_success"]:
+            message = f"Ipopt failed: {result.stats['return_status']}"
+            return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
         blocks = self.variables.unpack(result.w)
         free_speeds = blocks["nodes"][-1, 1:]  # the fixed initial speed may be v0 = 0
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])

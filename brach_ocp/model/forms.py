@@ -26,6 +26,8 @@ MIN_SCALED_SPEED = 1e-4
 MAX_SLOPE = 50.0
 #: Steepest initial slope taken from the cycloid guess.
 _GUESS_SLOPE = 20.0
+#: Lowest scaled speed taken from a guess.
+_GUESS_MIN_SPEED = 0.05
 
 
 def _scales(p):
@@ -113,9 +115,11 @@ class GraphForm(Form):
 
     def guess(self, problem: Problem, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Scaled states, controls and duration at ``τ`` from the frictionless cycloid."""
-        sample = solve_cycloid(problem).sample(problem.x0 + problem.length * tau)
+        x = problem.x0 + problem.length * tau
+        cycloid = _cycloid_or_none(problem)
+        sample = cycloid.sample(x) if cycloid is not None else chord_sample(problem, x)
         scaled_y = (sample["y"] - problem.y0) / problem.length
-        scaled_v = np.maximum(sample["v"] / problem.speed_scale, 0.05)
+        scaled_v = np.maximum(sample["v"] / problem.speed_scale, _GUESS_MIN_SPEED)
         slope = np.clip(sample["slope"], -_GUESS_SLOPE, _GUESS_SLOPE)
         return np.vstack([scaled_y, scaled_v]), slope[None, :], 1.0
 
@@ -161,14 +165,25 @@ class TimeForm(Form):
 
     def guess(self, problem: Problem, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Scaled states, controls and duration at ``τ`` from the cycloid, uniform in ``φ``."""
-        cycloid = solve_cycloid(problem)
-        phi = cycloid.phi0 + tau * (cycloid.phi1 - cycloid.phi0)
+        cycloid = _cycloid_or_none(problem)
+        if cycloid is None:
+            return self._chord_guess(problem, tau)
+        point = cycloid.at_phi(cycloid.phi0 + tau * (cycloid.phi1 - cycloid.phi0))
         speed, length = problem.speed_scale, problem.length
-        x = (cycloid.x_of(phi) - problem.x0) / length
-        y = (cycloid.e - cycloid.a * (1 - np.cos(phi)) - problem.y0) / length
-        v = np.maximum(2 * np.sqrt(cycloid.g * cycloid.a) * np.sin(phi / 2) / speed, 0.05)
-        theta = np.arctan2(-np.sin(phi), 1 - np.cos(phi))
+        x = (point["x"] - problem.x0) / length
+        y = (point["y"] - problem.y0) / length
+        v = np.maximum(point["v"] / speed, _GUESS_MIN_SPEED)
+        theta = point["theta"]
         return np.vstack([x, y, v]), theta[None, :], cycloid.final_time / self.time_scale(problem)
+
+    def _chord_guess(self, problem: Problem, tau: np.ndarray):
+        """The straight chord at the frictionless speed, where no cycloid could be found."""
+        sample = chord_sample(problem, problem.x0 + problem.length * tau)
+        theta = np.full_like(tau, np.arctan(sample["slope"][0]))
+        speed = np.maximum(sample["v"] / problem.speed_scale, _GUESS_MIN_SPEED)
+        chord = np.hypot(problem.length, problem.y1 - problem.y0) / problem.length
+        states = np.vstack([tau, (sample["y"] - problem.y0) / problem.length, speed])
+        return states, theta[None, :], chord / np.mean(speed)
 
     def unscale(self, problem: Problem, tau, states, controls, duration) -> dict[str, np.ndarray]:
         """Physical ``x, y, v, slope, t, theta`` from scaled values at ``τ``."""
@@ -180,6 +195,22 @@ class TimeForm(Form):
             "theta": controls[0],
             "t": duration * self.time_scale(problem) * tau,
         }
+
+
+def _cycloid_or_none(problem: Problem):
+    """The frictionless cycloid, or None where its equations have no usable root."""
+    try:
+        return solve_cycloid(problem)
+    except ValueError:
+        return None
+
+
+def chord_sample(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
+    """The straight chord ``P0 P1`` with the frictionless speed of energy (3)."""
+    slope = (problem.y1 - problem.y0) / problem.length
+    y = problem.y0 + slope * (x - problem.x0)
+    speed = np.sqrt(np.maximum(problem.v0**2 + 2 * problem.g * (problem.y0 - y), 0.0))
+    return {"y": y, "v": speed, "slope": np.full_like(x, slope)}
 
 
 FORMS: dict[str, type[Form]] = {"graph": GraphForm, "time": TimeForm}
