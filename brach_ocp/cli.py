@@ -323,3 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except WorkerError as error:
         sys.stderr.write(f"brach-ocp {args.command}: {error}\n")
         return 1
+    except Exception as error:  # a bug or a solver crash: one line, not a traceback
+        first_line = (str(error).strip().splitlines() or [""])[-1][:300]
+        sys.stderr.write(
+            f"brach-ocp {args.command}: internal error ({type(error).__name__}): {first_line}\n"
+        )
+        return 1

@@ -74,6 +74,10 @@ _TRIAL_MAX_ITER = 10
 _STALL_RESIDUAL = 1e-6
 #: The verified residual may exceed Newton's tolerance by this factor (re-integration noise).
 _RESIDUAL_SLACK = 10.0
+#: Re-integration noise in the end values, in units of the integrator tolerance.
+_NOISE_SLACK = 1e4
+#: Largest relative drift of the first integrals ``C`` and ``H`` along an accepted path.
+DRIFT_TOL = 1e-6
 #: Continuation gives up when its step falls below this fraction of the target.
 _MIN_CONTINUATION_STEP = 1e-4
 #: ``C`` and ``H`` (units s/m) smaller than this times ``1/V`` count as zero in their drift.
@@ -316,7 +320,9 @@ class ShootingSystem:
         except RuntimeError as error:
             return Root(w, np.zeros(0), iterations, False, f"{message}; {_casadi_error(error)}")
         root = Root(w, residual, iterations, False, "")
-        root.converged = root.residual_norm <= accepted_residual(self.settings.tol)
+        root.converged = root.residual_norm <= accepted_residual(
+            self.settings.tol, self.settings.integrator_tol
+        )
         root.message = f"{message}, residual {root.residual_norm:.3g}"
         return root
 
@@ -340,9 +346,10 @@ def shooting_system(law: DragLaw, settings: ShootingSettings) -> ShootingSystem:
     return ShootingSystem(law, settings)
 
 
-def accepted_residual(tol: float) -> float:
-    """Largest max-norm residual accepted as converged: Newton's ``tol`` plus noise margin."""
-    return _RESIDUAL_SLACK * tol
+def accepted_residual(tol: float, integrator_tol: float) -> float:
+    """Largest max-norm residual accepted as converged: Newton's ``tol`` or, if larger, the
+    noise that re-integrating at ``integrator_tol`` leaves in the end values."""
+    return max(_RESIDUAL_SLACK * tol, _NOISE_SLACK * integrator_tol)
 
 
 def _casadi_error(error: Exception) -> str:
@@ -602,7 +609,7 @@ def build_solution(
     z = scaled * problem_scales(problem)[:, None] + np.array([problem.y0, 0, 0, 0])[:, None]
     time_scale = problem.length / problem.speed_scale
     drift, integrals = first_integral_drift(problem, z)
-    status, message = _verify(attempt, residual, z, options.tol)
+    status, message = _verify(attempt, residual, z, options, drift)
     return Solution(
         problem=problem,
         method="indirect",
@@ -651,17 +658,23 @@ def first_integral_drift(problem: Problem, z: np.ndarray) -> tuple[dict, dict]:
     return drift, integrals
 
 
-def _verify(attempt: Attempt, residual, z, tol) -> tuple[Status, str]:
-    """Residual small, every value finite, ``v > 0`` everywhere."""
+def _verify(attempt: Attempt, residual, z, options, drift: dict) -> tuple[Status, str]:
+    """Residual small, every value finite, ``v > 0`` everywhere, ``C`` and ``H`` constant."""
     norm = float(np.max(np.abs(residual)))
     where = f"{attempt.variant} shooting from {attempt.start}"
+    limit = accepted_residual(options.tol, options.integrator_tol)
     if not (np.all(np.isfinite(z)) and np.isfinite(norm)):
         return Status.NOT_CONVERGED, f"{where}: non-finite values on the path"
-    if norm > accepted_residual(tol):
-        limit = accepted_residual(tol)
+    if norm > limit:
         return Status.NOT_CONVERGED, f"{where}: residual {norm:.3g} above {limit:.3g}"
     if np.min(z[2]) <= 0:
         return Status.SPEED_LIMIT, f"{where}: the speed reaches v <= 0 on the path"
+    worst = max(drift, key=drift.get)
+    if not drift[worst] <= DRIFT_TOL:
+        return Status.VERIFICATION_FAILED, (
+            f"{where}: the first integral {worst} drifts by {drift[worst]:.1e} along the path, "
+            f"more than {DRIFT_TOL:.0e}: the path is not an extremal"
+        )
     return Status.SOLVED, (
         f"{where}: residual {norm:.2e} after {attempt.iterations} Newton iterations"
     )

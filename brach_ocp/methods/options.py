@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import numbers
 import typing
 from typing import Any, Literal, TypeVar
 
@@ -23,10 +24,11 @@ def _check_value(method: str, name: str, value: Any, hint: Any, spec: dict) -> A
             raise TypeError(f"{where}: expected True or False, got {value!r}")
         return value
     if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise TypeError(f"{where}: expected an integer, got {value!r}")
+        value = int(value)
     elif hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise TypeError(f"{where}: expected a real number, got {value!r}")
         if not math.isfinite(value):
             raise ValueError(f"{where}: expected a finite number, got {value!r}")

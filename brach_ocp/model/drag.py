@@ -108,4 +108,20 @@ def custom_drag_law(function: Callable, name: str = "custom") -> DragLaw:
                 f"which failed with: {error}"
             ) from None
         expression = lambda v, c: function(v)  # noqa: E731
+    _check_scalar(expression, function)
     return DragLaw(name, expression)
+
+
+def _check_scalar(expression: DragExpression, function: Callable) -> None:
+    """Raise unless ``expression`` gives one CasADi scalar for scalar symbols."""
+    try:
+        value = ca.SX(expression(ca.SX.sym("v"), ca.SX.sym("c")))
+    except (TypeError, NotImplementedError, RuntimeError) as error:
+        raise TypeError(
+            f"drag: expected r(v) built from CasADi operations, got {function!r} "
+            f"({type(error).__name__})"
+        ) from None
+    if value.shape != (1, 1):
+        raise TypeError(
+            f"drag: expected a scalar r(v), got shape {value.shape[0]}x{value.shape[1]}"
+        )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -11,11 +12,19 @@ from brach_ocp.model.drag import DRAG_LAWS, DragLaw, custom_drag_law
 PAPER_DATA = {"x0": 0.0, "y0": 3000.0, "x1": 2000.0, "y1": 3000.0, "v0": 200.0, "g": 9.81}
 
 
+#: Largest magnitude accepted per field: beyond these, squares and energies overflow or lose
+#: all precision (lengths in m, speed in m/s, gravity in m/s², c in the law's units).
+MAGNITUDE_LIMITS = {"x0": 1e8, "y0": 1e8, "x1": 1e8, "y1": 1e8, "v0": 1e5, "g": 1e4, "c": 1e12}
+
+
 def _finite_number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: expected a real number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name}: expected a finite number, got {value!r}")
+    if abs(value) > MAGNITUDE_LIMITS[name]:
+        limit = MAGNITUDE_LIMITS[name]
+        raise ValueError(f"{name}: expected a magnitude at most {limit:g}, got {value!r}")
     return float(value)
 
 
