@@ -129,3 +129,28 @@ def test_attempts_are_recorded():
     solution = bo.solve(paper_problem("constant", 9.9), "collocation")
     assert len(solution.stats["attempts"]) > 1
     assert solution.stats["attempts"][-1]["error_estimate"] <= DEFAULT_ACCURACY
+
+
+METHODS_EXAMPLES = 20  # every method on each drawn problem: bounded for CI time
+SPLINE_BOUND_TOL = 1e-9  # the spline time bounds the optimum from above, to integration error
+
+
+@settings(
+    max_examples=METHODS_EXAMPLES,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_no_method_raises_and_successes_agree(seed):
+    problem = random_problem(np.random.default_rng(seed))
+    reference = bo.solve(problem, "collocation")
+    for method in ("multiple_shooting", "indirect", "analytic", "spline"):
+        solution = bo.solve(problem, method)
+        assert solution.success or (solution.status in FAILURES and solution.message)
+        if not (solution.success and reference.success):
+            continue
+        if method == "spline":  # the paper's approximate method: a feasible path, never faster
+            assert solution.final_time >= reference.final_time * (1 - SPLINE_BOUND_TOL)
+        else:
+            assert solution.final_time == pytest.approx(reference.final_time, rel=AGREEMENT_TOL)
