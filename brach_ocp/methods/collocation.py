@@ -420,7 +420,7 @@ class Collocation:
                 )
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
-        return refinement_ladder(problem, options, attempt, initial_guess)
+        return refinement_ladder(problem, options, attempt)
 
 
 #: Share of the new intervals spread uniformly whatever the error indicator says.

@@ -91,7 +91,6 @@ class DirectTranscription:
 
     def _finish(self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int) -> None:
         nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
-        self._nlp = nlp
         self._solvers = {
             warm: ca.nlpsol(
                 f"{self.form.name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm)
@@ -234,9 +233,7 @@ FAILURES_TO_DROP_A_FORM = 2
 Attempt = Callable[[str, int, "Solution | None"], "Solution"]
 
 
-def refinement_ladder(
-    problem: Problem, options: Any, attempt: Attempt, initial_guess: Solution | None
-) -> Solution:
+def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solution:
     """Refine until two successive levels agree to ``options.accuracy``.
 
     ``attempt(form, intervals, coarse)`` solves one level (``coarse``: the previous level of

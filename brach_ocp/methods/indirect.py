@@ -50,7 +50,7 @@ from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.dynamics import euler_lagrange, first_integrals
-from brach_ocp.model.forms import PARAMETER_NAMES
+from brach_ocp.model.forms import PARAMETER_NAMES, scales
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -165,8 +165,7 @@ class ShootingSettings:
 
 def _symbolic_scales(p):
     """``L``, ``V = sqrt(v0² + g L)`` and ``λ`` scale ``L / V³`` from the parameters ``p``."""
-    length = p[2] - p[0]
-    speed = ca.sqrt(p[4] ** 2 + p[5] * length)
+    length, speed = scales(p)
     return length, speed, length / speed**3
 
 

@@ -337,4 +337,4 @@ class MultipleShooting:
             transcription = multiple_shooting_transcription(problem.drag_law, grid)
             return transcription.solve(problem, self.name, initial_guess)
 
-        return refinement_ladder(problem, options, attempt, initial_guess)
+        return refinement_ladder(problem, options, attempt)

@@ -52,7 +52,7 @@ from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.dynamics import graph_ode
-from brach_ocp.model.forms import MIN_SCALED_SPEED, PARAMETER_NAMES
+from brach_ocp.model.forms import MIN_SCALED_SPEED, PARAMETER_NAMES, scales
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -146,9 +146,8 @@ def rk4_step(law: DragLaw) -> ca.Function:
     w, h = ca.SX.sym("w"), ca.SX.sym("h")
     eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
-    x0, y0, x1, _, v0, g, c = (p[k] for k in range(len(PARAMETER_NAMES)))
-    length = x1 - x0
-    speed = ca.sqrt(v0**2 + g * length)
+    y0, g, c = p[1], p[5], p[6]
+    length, speed = scales(p)
 
     def rhs(speed_ratio, k):
         _, dv_dx, dt_dx = graph_ode(law)(y0 + length * eta[k], speed * speed_ratio, u[k], c, g)

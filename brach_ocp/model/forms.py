@@ -17,7 +17,7 @@ import numpy as np
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.dynamics import graph_ode, time_ode
-from brach_ocp.model.problem import Problem
+from brach_ocp.model.problem import Problem, speed_scale
 
 PARAMETER_NAMES = ("x0", "y0", "x1", "y1", "v0", "g", "c")
 #: Lower bound of the scaled speed ``v / V``: ``v`` stays strictly positive.
@@ -30,10 +30,10 @@ _GUESS_SLOPE = 20.0
 _GUESS_MIN_SPEED = 0.05
 
 
-def _scales(p):
-    x0, _, x1, _, v0, g, _ = (p[k] for k in range(len(PARAMETER_NAMES)))
-    length = x1 - x0
-    return length, ca.sqrt(v0**2 + g * length)
+def scales(p) -> tuple:
+    """``L = x1 - x0`` and ``V`` (:func:`~brach_ocp.model.problem.speed_scale`) from ``p``."""
+    length = p[2] - p[0]
+    return length, speed_scale(p[4], p[5], length)
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,6 @@ class Form:
     law: DragLaw
     name = "form"
     state_names: tuple[str, ...] = ()
-    control_name = "u"
     free_time = False
 
     @property
@@ -84,10 +83,9 @@ class GraphForm(Form):
 
     name = "graph"
     state_names: tuple[str, ...] = ("y", "v")
-    control_name = "slope"
 
     def _scaled_rhs(self, states, control, duration, p):
-        length, speed = _scales(p)
+        length, speed = scales(p)
         g, c = p[5], p[6]
         dy_dx, dv_dx, dt_dx = graph_ode(self.law)(0, speed * states[1], control, c, g)
         return ca.vertcat(dy_dx, dv_dx * length / speed), dt_dx * speed
@@ -139,11 +137,10 @@ class TimeForm(Form):
 
     name = "time"
     state_names: tuple[str, ...] = ("x", "y", "v")
-    control_name = "theta"
     free_time = True
 
     def _scaled_rhs(self, states, control, duration, p):
-        length, speed = _scales(p)
+        length, speed = scales(p)
         g, c = p[5], p[6]
         dx_dt, dy_dt, dv_dt = time_ode(self.law)(0, 0, speed * states[2], control, c, g)
         factor = duration / speed

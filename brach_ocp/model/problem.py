@@ -28,6 +28,11 @@ def _finite_number(name: str, value: Any) -> float:
     return float(value)
 
 
+def speed_scale(v0, g, length):
+    """``V = sqrt(v0² + g L)``, the speed scale of every method (numbers or CasADi symbols)."""
+    return (v0**2 + g * length) ** 0.5
+
+
 def resolve_drag(drag: Any) -> DragLaw:
     """Turn a drag law name, a :class:`DragLaw` or a CasADi function ``r(v)`` into a DragLaw.
 
@@ -119,8 +124,8 @@ class Problem:
 
     @property
     def speed_scale(self) -> float:
-        """A speed scale that is positive even for ``v0 = 0``: ``sqrt(v0² + g L)``."""
-        return math.sqrt(self.v0**2 + self.g * self.length)
+        """A speed scale that is positive even for ``v0 = 0`` (:func:`speed_scale`)."""
+        return speed_scale(self.v0, self.g, self.length)
 
     @property
     def drag_name(self) -> str:
@@ -131,7 +136,7 @@ class Problem:
     def frictionless(self) -> bool:
         """True when ``r ≡ 0`` (law ``"none"``, or a law that vanishes with ``c = 0``)."""
         return self.drag_law.name == "none" or (
-            self.c == 0.0 and self.drag_law.name in ("linear", "quadratic", "constant")
+            self.c == 0.0 and self.drag_law.vanishes_at_zero_coefficient
         )
 
     @property
