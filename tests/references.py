@@ -23,3 +23,13 @@ PAPER_CASES = [(law, c) for law, cs in PAPER_COEFFICIENTS.items() for c in cs]
 def paper_problem(law: str = "none", c: float = 0.0) -> Problem:
     """The paper's data with a drag law."""
     return Problem.paper(drag=law, c=c)
+
+
+# The issues' agreement bars, each stated once here.
+#: Issue 2: collocation against the cycloid, relative final time and path (m).
+COLLOCATION_CYCLOID_TIME = 1e-9
+COLLOCATION_CYCLOID_PATH = 1e-3
+#: Issue 3: collocation against indirect: relative time, path (m), costate (relative, max norm).
+DIRECT_INDIRECT_TIME = 1e-9
+DIRECT_INDIRECT_PATH = 1e-2
+DIRECT_INDIRECT_LAMBDA = 1e-3

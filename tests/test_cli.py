@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from references import DIRECT_INDIRECT_TIME
 
 import brach_ocp as bo
 from brach_ocp import cli
@@ -112,8 +113,9 @@ def test_agreement_columns_for_each_compared_pair(paper_run):
     rows = raw_summary(paper_run)
     collocation = [r for r in rows if r["method"] == "collocation"]
     for metric in ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel"):
-        assert all(float(r[f"{metric}_vs_indirect"]) >= 0 for r in collocation)
-    assert all(float(r["dt_rel_vs_spline"]) >= 0 for r in collocation)
+        assert all(np.isfinite(float(r[f"{metric}_vs_indirect"])) for r in collocation)
+    assert all(float(r["dt_rel_vs_indirect"]) < DIRECT_INDIRECT_TIME for r in collocation)
+    assert all(np.isfinite(float(r["dt_rel_vs_spline"])) for r in collocation)
     indirect = [r for r in rows if r["method"] == "indirect"]
     assert [r["dt_rel_vs_collocation"] for r in indirect] == [
         r["dt_rel_vs_indirect"] for r in collocation

@@ -2,13 +2,19 @@
 
 import numpy as np
 import pytest
-from references import BENCHMARK_TIME, PAPER_CASES, paper_problem
+from references import (
+    BENCHMARK_TIME,
+    COLLOCATION_CYCLOID_PATH,
+    COLLOCATION_CYCLOID_TIME,
+    PAPER_CASES,
+    paper_problem,
+)
 
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
 
-CYCLOID_TIME_TOL = 1e-9  # issue 2: collocation on the default grid, relative
-PATH_TOL = 1e-3  # m: issue 2, the path within 1 mm
+CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # issue 2: the default grid, relative
+PATH_TOL = COLLOCATION_CYCLOID_PATH  # m: issue 2, the path within 1 mm
 BENCHMARK_TOL = 1e-7  # issue 2: relative, against the 8-digit value
 FORMS_AGREE_TOL = 1e-8  # issue 2: graph form against time form, relative
 COSTATE_TOL = 1e-5  # λ from the defect multipliers against the exact cycloid λ, max-norm

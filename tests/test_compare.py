@@ -6,6 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from references import (
+    COLLOCATION_CYCLOID_PATH,
+    COLLOCATION_CYCLOID_TIME,
+    DIRECT_INDIRECT_LAMBDA,
+    DIRECT_INDIRECT_PATH,
+    DIRECT_INDIRECT_TIME,
+)
 
 import brach_ocp as bo
 from brach_ocp.studies.compare import METRICS, ROW_FIELDS, Track, agreement, compare, cubic_interp
@@ -15,12 +22,8 @@ CUBIC_EXACTNESS = 1e-9
 #: A known offset between two tracks must be measured to this (absolute).
 OFFSET_ACCURACY = 1e-9
 #: Collocation against the exact cycloid (issue 2): time and path.
-CYCLOID_TIME = 1e-9
-CYCLOID_PATH = 1e-3  # m
-#: Collocation against indirect (issue 3): time, path (1 cm) and the costate estimate.
-DIRECT_INDIRECT_TIME = 1e-9
-DIRECT_INDIRECT_PATH = 1e-2  # m
-DIRECT_INDIRECT_LAMBDA = 1e-3
+CYCLOID_TIME = COLLOCATION_CYCLOID_TIME
+CYCLOID_PATH = COLLOCATION_CYCLOID_PATH
 
 
 def track(x, y, v=None, lam=None, final_time=1.0, success=True):

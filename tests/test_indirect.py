@@ -8,8 +8,15 @@ from functools import cache
 
 import numpy as np
 import pytest
+from references import (
+    DIRECT_INDIRECT_LAMBDA,
+    DIRECT_INDIRECT_PATH,
+    DIRECT_INDIRECT_TIME,
+    PAPER_CASES,
+)
 
 import brach_ocp as bo
+from brach_ocp.methods.indirect import IndirectOptions, accepted_residual
 from brach_ocp.model.cycloid import solve_cycloid
 
 #: Frictionless paper case: final time against the closed-form cycloid (relative).
@@ -19,36 +26,26 @@ CYCLOID_LAMBDA_RTOL = 1e-8
 #: Frictionless paper case: y(x) against the cycloid, in m.
 CYCLOID_PATH_ATOL = 1e-6
 #: Indirect against collocation: final time (relative).
-TIME_RTOL = 1e-9
+TIME_RTOL = DIRECT_INDIRECT_TIME
 #: Indirect against collocation: y(x) on the collocation abscissas, in m.
-PATH_ATOL = 0.01
+PATH_ATOL = DIRECT_INDIRECT_PATH
 #: Collocation costate estimate against the indirect λ(x) (max norm, relative to max |λ|).
-LAMBDA_RTOL = 1e-3
+LAMBDA_RTOL = DIRECT_INDIRECT_LAMBDA
 #: Largest relative drift of the first integrals C and H along an indirect path.
 DRIFT_TOL = 1e-8
 #: Strong-drag case: indirect against collocation, final time (relative).
 STRONG_TIME_RTOL = 1e-8
 #: Two solves of one problem by different shooting variants or starts (relative).
 SELF_RTOL = 1e-10
-#: Max norm of the scaled shooting residuals of an accepted solution (10 x Newton's tol).
-RESIDUAL_ATOL = 1e-9
+#: Max norm of the scaled shooting residuals of an accepted solution (the package's bound).
+RESIDUAL_ATOL = accepted_residual(IndirectOptions.tol, IndirectOptions.integrator_tol)
 #: Newton iterations of a solve warm-started from the neighbouring coefficient.
 WARM_MAX_ITERATIONS = 5
 
 #: The reference direct solution: the default Legendre collocation on a finer first grid.
 COLLOCATION = {"intervals": 40}
-#: Each drag law of section 5 at three coefficients.
-CASES = [
-    ("constant", 1.0),
-    ("constant", 2.0),
-    ("constant", 5.0),
-    ("linear", 0.005),
-    ("linear", 0.01),
-    ("linear", 0.025),
-    ("quadratic", 2.5e-5),
-    ("quadratic", 5e-5),
-    ("quadratic", 1.25e-4),
-]
+#: Each drag law of section 5 at three coefficients (configs/paper.yaml).
+CASES = PAPER_CASES
 #: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
 STRONG = ("quadratic", 2e-3)
 #: A level start with no multiplier: what one would try without any knowledge.

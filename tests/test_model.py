@@ -94,7 +94,7 @@ def test_constant_drag_energy_limit_by_hand():
     # Paper data: v0²/2 = 20000 m²/s², y1 = y0, chord 2000 m: the limit is c = 10 m/s².
     assert energy_precheck(paper_problem("constant", 9.99)) is None
     status, reason = energy_precheck(paper_problem("constant", 10.0))
-    assert status is bo.Status.INFEASIBLE_DRAG and "10" in reason
+    assert status is bo.Status.INFEASIBLE_DRAG and "|P0P1| = 10 m/s^2" in reason
 
 
 def test_energy_height_pre_check():
