@@ -44,7 +44,7 @@ DIRECT_METHODS = ("collocation", "multiple_shooting")
 #: Methods that solve only the frictionless problem.
 FRICTIONLESS_ONLY = ("analytic",)
 #: Consecutive coefficients of one law solved as one warm-started chain (continuation in c).
-DEFAULT_BLOCK_SIZE = 25
+DEFAULT_BLOCK_SIZE = 100
 #: Largest number of coefficients one range may generate.
 MAX_COUNT = 100_000
 
