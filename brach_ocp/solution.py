@@ -10,6 +10,20 @@ import numpy as np
 
 from brach_ocp.model.problem import Problem
 
+#: The fields of one solution in every table (comparison rows, summary.csv), in order.
+SUMMARY_FIELDS = (
+    "method",
+    "status",
+    "success",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "iterations",
+    "wall_time",
+    "message",
+)
+
 
 class Status(str, Enum):
     """Why a solve ended. Only ``SOLVED`` is a success."""

@@ -26,6 +26,21 @@ FAILURES = {
 }
 
 
+def property_test(examples: int):
+    """Hypothesis over problem seeds: fixed seed, bounded examples, no deadline."""
+
+    def decorate(test):
+        seeds = given(st.integers(min_value=0, max_value=2**32 - 1))(test)
+        return settings(
+            max_examples=examples,
+            derandomize=True,
+            deadline=None,
+            suppress_health_check=[HealthCheck.too_slow],
+        )(seeds)
+
+    return decorate
+
+
 def other_form(solution):
     return "graph" if solution.stats["form"] == "time" else "time"
 
@@ -53,13 +68,7 @@ def assert_verified_or_clear(problem, solution):
     assert solution.stats["error_estimate"] <= DEFAULT_ACCURACY
 
 
-@settings(
-    max_examples=EXAMPLES,
-    derandomize=True,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-@given(st.integers(min_value=0, max_value=2**32 - 1))
+@property_test(EXAMPLES)
 def test_every_result_is_verified_or_a_clear_failure(seed):
     problem = random_problem(np.random.default_rng(seed))
     solution = bo.solve(problem, "collocation")
@@ -135,13 +144,7 @@ METHODS_EXAMPLES = 20  # every method on each drawn problem: bounded for CI time
 SPLINE_BOUND_TOL = 1e-9  # the spline time bounds the optimum from above, to integration error
 
 
-@settings(
-    max_examples=METHODS_EXAMPLES,
-    derandomize=True,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-@given(st.integers(min_value=0, max_value=2**32 - 1))
+@property_test(METHODS_EXAMPLES)
 def test_no_method_raises_and_successes_agree(seed):
     problem = random_problem(np.random.default_rng(seed))
     reference = bo.solve(problem, "collocation")

@@ -20,23 +20,12 @@ import numpy as np
 
 from brach_ocp.api import solve
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution
+from brach_ocp.solution import SUMMARY_FIELDS, Solution
 
 #: Names of the agreement metrics, as used in summary columns ``<metric>_vs_<method>``.
 METRICS = ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel")
 #: Row fields of the comparison table.
-ROW_FIELDS = (
-    "method",
-    "status",
-    "success",
-    "final_time",
-    "lowest_x",
-    "lowest_y",
-    "final_speed",
-    "iterations",
-    "wall_time",
-    "message",
-)
+ROW_FIELDS = SUMMARY_FIELDS
 
 
 class Track(NamedTuple):

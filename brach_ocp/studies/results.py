@@ -32,22 +32,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from brach_ocp.solution import SUMMARY_FIELDS
+
 #: Leading columns of ``summary.csv``; optional and agreement columns follow.
-SUMMARY_COLUMNS = (
-    "case",
-    "drag",
-    "c",
-    "method",
-    "status",
-    "success",
-    "final_time",
-    "lowest_x",
-    "lowest_y",
-    "final_speed",
-    "iterations",
-    "wall_time",
-    "message",
-)
+SUMMARY_COLUMNS = ("case", "drag", "c", *SUMMARY_FIELDS)
 #: Columns that follow (``first_integral_drift`` only when some case provides it), before the
 #: agreement columns ``<metric>_vs_<method>``.
 TRAILING_COLUMNS = ("warm_start", "first_integral_drift", "trajectory")
