@@ -103,6 +103,7 @@ class ResultsFolder:
         self.run_json = self.path / "run.json"
         self.config_yaml = self.path / "config.resolved.yaml"
         self.versions_json = self.path / "versions.json"
+        self._written: dict[str, dict[str, Any]] = {}  # rows this process wrote (no re-read)
 
     # -- preparing a run -------------------------------------------------------------------
     def check(self, digest: str, resume: bool, force: bool) -> None:
@@ -176,7 +177,9 @@ class ResultsFolder:
             atomic_write(self.cases / f"{case}.warm", warm)
         if trajectory:
             atomic_write(self.trajectories / f"{case}.csv", trajectory)
-        atomic_write(self.cases / f"{case}.json", json.dumps(row))
+        text = json.dumps(row)
+        atomic_write(self.cases / f"{case}.json", text)
+        self._written[case] = json.loads(text)
 
     def finished(self) -> set[str]:
         """Ids of the finished cases."""
@@ -199,7 +202,9 @@ class ResultsFolder:
         rows = []
         for case in cases:
             path = self.cases / f"{case}.json"
-            if path.exists():
+            if case in self._written:
+                rows.append(dict(self._written[case]))
+            elif path.exists():
                 rows.append(json.loads(path.read_text()))
         return rows
 
