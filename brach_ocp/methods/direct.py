@@ -55,6 +55,7 @@ def ipopt_options(tol: float, max_iter: int, warm: bool) -> dict[str, Any]:
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
+        "show_eval_warnings": False,
         "ipopt.mu_strategy": "adaptive",
     }
     if warm:

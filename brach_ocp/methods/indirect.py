@@ -244,6 +244,7 @@ class ShootingSystem:
                 {
                     "abstol": settings.tol,
                     "error_on_fail": False,
+                    "show_eval_warnings": False,
                     "max_iter": min(settings.max_iter, _TRIAL_MAX_ITER)
                     if trial
                     else settings.max_iter,

@@ -122,7 +122,13 @@ def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
         rk = {"number_of_finite_elements": grid.steps, "simplify": True}
         return ca.integrator(name, "rk", dae, 0, 1, rk).expand()
     # Without quad_err_con CVODES leaves the quadrature out of its error test (inaccurate cost).
-    cvodes = {"abstol": grid.abstol, "reltol": grid.reltol, "quad_err_con": True}
+    cvodes = {
+        "abstol": grid.abstol,
+        "reltol": grid.reltol,
+        "quad_err_con": True,
+        "disable_internal_warnings": True,
+        "show_eval_warnings": False,
+    }
     return ca.integrator(name, "cvodes", dae, 0, 1, cvodes)
 
 
