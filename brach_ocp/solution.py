@@ -106,10 +106,10 @@ class Solution:
 
     @property
     def lowest_point(self) -> tuple[float, float]:
-        """Lowest point ``(x, y)`` of the path (from the dense samples, parabola-refined)."""
+        """Lowest point ``(x, y)`` of the path, refined between samples (:func:`lowest_point`)."""
         if not self.y.size:
             return float("nan"), float("nan")
-        return lowest_point(self.x, self.y)
+        return lowest_point(self.x, self.y, self.slope if self.slope.size else None)
 
     @property
     def costate_v(self) -> np.ndarray | None:
@@ -140,9 +140,18 @@ class Solution:
         )
 
 
-def lowest_point(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
-    """Lowest sample of ``y(x)``, refined by the parabola through it and its neighbours."""
+def lowest_point(x: np.ndarray, y: np.ndarray, slope: np.ndarray | None = None) -> tuple:
+    """Lowest point of the sampled path ``y(x)``.
+
+    Next to the lowest sample, the zero of the slope is found by linear interpolation and the
+    height there by the cubic Hermite interpolant of ``y`` and ``y'`` (both accurate where the
+    path is flat); without a usable slope, by the parabola through three samples.
+    """
     k = int(np.argmin(y))
+    if slope is not None and len(slope) == len(y) and np.all(np.isfinite(slope[k - 1 : k + 2])):
+        for j in (k - 1, k):
+            if 0 <= j < len(y) - 1 and slope[j] <= 0 <= slope[j + 1] and slope[j + 1] > slope[j]:
+                return _hermite_minimum(x[j : j + 2], y[j : j + 2], slope[j : j + 2])
     if 0 < k < len(y) - 1:
         xs, ys = x[k - 1 : k + 2], y[k - 1 : k + 2]
         a, b, c = np.polyfit(xs - xs[1], ys, 2)
@@ -150,6 +159,16 @@ def lowest_point(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
             shift = float(np.clip(-b / (2 * a), xs[0] - xs[1], xs[2] - xs[1]))
             return float(xs[1] + shift), float(np.polyval([a, b, c], shift))
     return float(x[k]), float(y[k])
+
+
+def _hermite_minimum(xs, ys, slopes) -> tuple[float, float]:
+    """Where the slope crosses zero between two samples, and the Hermite height there."""
+    h = xs[1] - xs[0]
+    s = float(-slopes[0] / (slopes[1] - slopes[0]))
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    height = h00 * ys[0] + h10 * h * slopes[0] + h01 * ys[1] + h11 * h * slopes[1]
+    return float(xs[0] + s * h), float(height)
 
 
 def failure(problem: Problem, method: str, status: Status, message: str, **stats: Any) -> Solution:
