@@ -59,4 +59,4 @@ figures:
 - trends
 - multiplier
 output: docs/paper
-block_size: 25
+block_size: 100
