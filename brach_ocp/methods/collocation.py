@@ -98,6 +98,10 @@ class CollocationScheme:
         return cls(tau, derivative, end, integration[-1], integration[:-1])
 
 
+#: Problems (end points, v0, g) whose packed bounds a transcription keeps.
+_BOUNDS_CACHE = 64
+
+
 class CollocationTranscription(DirectTranscription):
     """The collocation NLP of one form and number of intervals.
 
@@ -107,6 +111,7 @@ class CollocationTranscription(DirectTranscription):
 
     def __init__(self, form: Form, grid: Grid) -> None:
         self.form, self.grid = form, grid
+        self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         n, d = grid.intervals, grid.degree
         self.scheme = scheme = CollocationScheme.make(d, grid.points)
         variables = self.variables = Layout()
@@ -172,7 +177,18 @@ class CollocationTranscription(DirectTranscription):
         return nodes, inner.ravel()
 
     def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds, with the boundary conditions as fixed node values."""
+        """Variable bounds, with the boundary conditions as fixed node values.
+
+        They depend on the end points, ``v0`` and ``g`` only, so a sweep in ``c`` packs them once.
+        """
+        key = tuple(problem.parameters[: PARAMETER_NAMES.index("c")])
+        if key not in self._bounds:
+            if len(self._bounds) >= _BOUNDS_CACHE:
+                self._bounds.clear()
+            self._bounds[key] = self._packed_bounds(problem)
+        return self._bounds[key]
+
+    def _packed_bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         b = fixed_node_bounds(self.form, problem, self.grid.intervals)
         sides = [
             {
