@@ -44,6 +44,13 @@ class DragLaw:
         dr = ca.jacobian(self.function(v, c), v)
         return ca.Function(f"dr_{self.name}", [v, c], [dr], ["v", "c"], ["dr_dv"])
 
+    def __getstate__(self) -> dict:
+        """Pickle the law, not its cached CasADi Functions (they are rebuilt on demand)."""
+        return {"name": self.name, "expression": self.expression}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
     def __call__(self, v, c):
         """Evaluate ``r(v; c)`` (numbers or CasADi symbols)."""
         return self.function(v, c)
