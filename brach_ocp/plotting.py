@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from brach_ocp.api import solve
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.compare import Track, common_grid
@@ -274,12 +275,11 @@ def _trends(plt, data: StudyData, law: None = None):
         3, len(laws), figsize=(min(2.6 * len(laws) + 0.8, 9.0), 6.4), squeeze=False, sharex="col"
     )
     problem = data.frictionless()
-    cycloid = solve_cycloid(problem)
-    lowest = float(np.min(cycloid.sample(np.linspace(problem.x0, problem.x1, 2001))["y"]))
+    exact = solve(problem, "analytic")
     reference = {
-        "final_time": cycloid.final_time,
-        "depth": problem.y0 - lowest,
-        "final_speed": float(np.sqrt(problem.v0**2 + 2 * problem.g * (problem.y0 - problem.y1))),
+        "final_time": exact.final_time,
+        "depth": problem.y0 - exact.lowest_point[1],
+        "final_speed": exact.final_speed,
     }
     quantities = [
         ("final_time", "minimum time (s)"),

@@ -16,7 +16,7 @@ from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status
 
 #: Relative margin within which a bound counts as active.
-_ACTIVE_MARGIN = 1e-3
+ACTIVE_MARGIN = 1e-3
 
 
 @dataclass(frozen=True)
@@ -161,12 +161,12 @@ def check_direct_result(
     """
     if not result.stats["solver_success"]:
         return Status.SOLVER_FAILED, f"Ipopt failed: {result.stats['return_status']}"
-    if np.min(speeds) <= MIN_SCALED_SPEED * (1 + _ACTIVE_MARGIN):
+    if np.min(speeds) <= MIN_SCALED_SPEED * (1 + ACTIVE_MARGIN):
         return Status.SPEED_LIMIT, (
             "the speed reaches its floor v -> 0 on the path: the drag is too strong or the "
             "target too high for this start"
         )
-    if form.name == "graph" and np.max(np.abs(controls)) >= MAX_SLOPE * (1 - _ACTIVE_MARGIN):
+    if form.name == "graph" and np.max(np.abs(controls)) >= MAX_SLOPE * (1 - ACTIVE_MARGIN):
         return Status.VERTICAL_TANGENT, (
             "the path needs a vertical tangent, which the graph form y(x) cannot represent; "
             "use form='time'"

@@ -10,19 +10,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.model.forms import PARAMETER_NAMES, Form
 
 #: RK4 sub-steps per collocation interval.
 SUBSTEPS = 8
-
-
-def _lagrange_row(roots: np.ndarray, point: float) -> np.ndarray:
-    row = np.ones(len(roots))
-    for j, node in enumerate(roots):
-        for m, other in enumerate(roots):
-            if m != j:
-                row[j] *= (point - other) / (node - other)
-    return row
 
 
 def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
@@ -39,7 +31,7 @@ def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
     h = ca.SX.sym("h")
 
     def rate(x, s):
-        u = ca.dot(ca.DM(_lagrange_row(roots, s)), controls)
+        u = ca.dot(ca.DM(lagrange_matrix(roots, np.array([s]))[0]), controls)
         dx, dj = dynamics(x, u, duration, p)
         return dx, dj
 

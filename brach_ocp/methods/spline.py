@@ -46,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.methods.base import register
-from brach_ocp.methods.direct import ipopt_options
+from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
@@ -56,8 +56,6 @@ from brach_ocp.model.forms import MIN_SCALED_SPEED, PARAMETER_NAMES, scales
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
-#: Relative margin within which the speed floor counts as active.
-_ACTIVE_MARGIN = 1e-3
 #: Largest relative change of the flight time in the re-simulation with finer RK4 steps.
 INTEGRATION_RTOL = 1e-6
 #: Least number of RK4 steps of the re-simulation that gives the dense samples.
@@ -427,7 +425,7 @@ def _status(info: dict, least_speed: float) -> tuple[Status, str]:
         if reason == "Maximum_Iterations_Exceeded":
             return Status.NOT_CONVERGED, f"Ipopt failed: {reason}"
         return Status.SOLVER_FAILED, f"Ipopt failed: {reason}"
-    if not least_speed > MIN_SCALED_SPEED * (1 + _ACTIVE_MARGIN):
+    if not least_speed > MIN_SCALED_SPEED * (1 + ACTIVE_MARGIN):
         return Status.SPEED_LIMIT, (
             "the speed reaches its floor v -> 0 on the spline path: the drag is too strong or "
             "the target too high for this start"

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from brach_ocp.model.problem import Problem
 from brach_ocp.studies.results import ResultsFolder, atomic_write
 
 #: What the paper states about the trough depth (section 5, Figs 2-4), to set beside ours.
@@ -223,7 +224,7 @@ def write_report(
     methods = list(config["methods"])
     laws = list(dict.fromkeys(s["drag"] for s in config["sweeps"]))
     p = config["problem"]
-    energy = p["y0"] + p["v0"] ** 2 / (2 * p["g"])
+    energy = Problem(**p).energy_height
     lines = [
         f"# {config['title']}",
         "",
