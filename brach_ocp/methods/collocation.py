@@ -1,4 +1,11 @@
-"""Direct collocation (Legendre or Radau points) of either form, solved by Ipopt."""
+"""Direct collocation (Legendre or Radau points) of either form, solved by Ipopt.
+
+The minimum of the flight time (1), with integrand (16) in the graph form, is transcribed on a
+mesh of polynomial pieces: the states satisfy the dynamics (the speed from constraint (12)) at
+the collocation points, are continuous at the nodes, and the cost is the matching Gauss or
+Radau quadrature. The boundary conditions (10)/(25) fix the end nodes; the final speed is free.
+The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` of (20).
+"""
 
 from __future__ import annotations
 

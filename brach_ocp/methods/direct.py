@@ -208,6 +208,24 @@ def resimulation_error(form: Form, problem: Problem, cost: float, end, resimulat
 
     The cost mismatch plus the miss of the fixed end values, turned into time at the final
     speed (``Δτ = ΔX / W`` in scaled units), relative to the cost.
+
+    Parameters
+    ----------
+    form : Form
+        The form of the transcription (its fixed end values).
+    problem : Problem
+        The problem solved.
+    cost : float
+        The NLP's scaled cost ``J``.
+    end : ndarray
+        The re-simulated scaled end state.
+    resimulated_cost : float
+        The re-simulated scaled cost.
+
+    Returns
+    -------
+    float
+        The estimate; ``inf`` when the cost or the end state is not finite (a failed solve).
     """
     if not (np.isfinite(cost) and cost > 0 and np.all(np.isfinite(end))):
         return float("inf")
@@ -245,6 +263,20 @@ def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solut
     is dropped (a coarse grid may fail where a finer one succeeds). Every attempt
     is recorded in ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate
     solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem solved.
+    options : DirectOptions
+        Supplies ``form``, ``intervals``, ``max_intervals`` and ``accuracy``.
+    attempt : callable
+        ``attempt(form, intervals, coarse) -> Solution`` for one level.
+
+    Returns
+    -------
+    Solution
+        The accepted level, or the most telling failure with every attempt in its message.
     """
     attempts: list[dict] = []
     coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
