@@ -58,5 +58,5 @@ figures:
 - direct_vs_indirect
 - trends
 - multiplier
-output: docs/paper
+output: notebooks/paper_study
 block_size: 100
