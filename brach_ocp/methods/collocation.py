@@ -258,18 +258,6 @@ class CollocationTranscription(DirectTranscription):
             result = self.run(problem, lower, upper, guess, parameters=parameters)
         return self._solution(problem, method, result, mesh)
 
-    def matching_start(self, warm: Solution | None) -> dict | None:
-        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription.
-
-        The mesh may differ: it is a parameter, like ``c``, and the point stays a good start.
-        """
-        candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
-        for candidate in candidates:
-            start = candidate.extras.get("nlp") if candidate is not None else None
-            if start is not None and start["key"] == self.key:
-                return start
-        return None
-
     @property
     def key(self) -> tuple:
         """Identity of this transcription (form, law and grid)."""

@@ -99,6 +99,19 @@ class DirectTranscription:
             for warm in (False, True)
         }
 
+    def matching_start(self, warm: Solution | None) -> dict | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
+        (``self.key``).
+
+        A collocation mesh may differ: it is a parameter, like ``c``; the point stays a good start.
+        """
+        candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
+        for candidate in candidates:
+            start = candidate.extras.get("nlp") if candidate is not None else None
+            if start is not None and start["key"] == self.key:
+                return start
+        return None
+
     def run(self, problem: Problem, lower, upper, guess, duals=None, parameters=None) -> NlpResult:
         """Solve the NLP for ``problem`` from ``guess`` (and ``duals = (lam_w, lam_g)``).
 

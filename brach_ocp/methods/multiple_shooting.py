@@ -211,16 +211,15 @@ class MultipleShootingTranscription(DirectTranscription):
         return self.variables.pack({**blocks, "duration": duration})
 
     def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
-        """Solve for ``problem``, warm-started from ``warm`` when it came from this grid."""
+        """Solve for ``problem``, warm-started from ``warm`` (or its coarser level) when it came
+        from this grid."""
         unsupported = self.form.unsupported(problem)
         if unsupported:
             return failure(problem, method, Status.UNSUPPORTED, unsupported)
         lower, upper = self.bounds(problem)
-        nlp_start = warm.extras.get("nlp") if warm is not None else None
-        if nlp_start is not None and nlp_start["key"] == self.key:
-            result = self.run(
-                problem, lower, upper, nlp_start["w"], (nlp_start["lam_w"], nlp_start["lam_g"])
-            )
+        start = self.matching_start(warm)
+        if start is not None:
+            result = self.run(problem, lower, upper, start["w"], (start["lam_w"], start["lam_g"]))
         else:
             result = self.run(problem, lower, upper, self.initial_guess(problem))
         return self._solution(problem, method, result)
