@@ -12,7 +12,8 @@ from references import (
 
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
-from brach_ocp.model.dynamics import euler_lagrange, first_integrals, graph_ode
+from brach_ocp.model.dynamics import euler_lagrange, first_integrals
+from brach_ocp.model.glide import glide_graph_model
 from brach_ocp.model.feasibility import energy_precheck
 
 ROUND_OFF = 1e-12  # relative agreement of two evaluations of the same formula
@@ -42,7 +43,8 @@ def test_euler_lagrange_by_ad_matches_system_24(law, c):
     rng = np.random.default_rng(7)
     for z in rng.uniform([2800, -1, 50, -1e-4], [3000, 1, 250, 1e-4], size=(5, 4)):
         r, dr = float(drag(z[2], c)), float(drag.derivative(z[2], c))
-        derived = np.array(euler_lagrange(drag)(z, c, G)[0]).ravel()
+        p = paper_problem(law, c).parameters
+        derived = np.array(euler_lagrange(drag)(z, p)[0]).ravel()
         np.testing.assert_allclose(derived, system_24_by_hand(z, r, dr), rtol=ROUND_OFF)
 
 
@@ -54,7 +56,8 @@ def test_derivative_of_user_law_is_automatic():
 def test_graph_ode_is_constraint_12():
     drag = bo.DRAG_LAWS["quadratic"]
     y, v, u, c = 2950.0, 180.0, 0.3, 5e-5
-    _, dv, dt = (float(value) for value in graph_ode(drag)(y, v, u, c, G))
+    rate, running = glide_graph_model(drag).dynamics(0, [y, v], u, paper_problem(drag, c).parameters)
+    dv, dt = float(rate[1]), float(running)
     s = np.hypot(1, u)
     assert v * dv + G * u + c * v**2 * s == pytest.approx(0, abs=ROUND_OFF)
     assert dt == pytest.approx(s / v, rel=ROUND_OFF)
@@ -85,7 +88,7 @@ def test_first_integrals_constant_on_the_cycloid():
     problem = paper_problem()
     sample = solve_cycloid(problem).sample(np.linspace(problem.x0, problem.x1, 50))
     z = np.vstack([sample["y"], sample["slope"], sample["v"], sample["lam"]])
-    values = np.array(first_integrals(bo.DRAG_LAWS["none"]).map(50)(z, 0.0, G))
+    values = np.array(first_integrals(bo.DRAG_LAWS["none"]).map(50)(z, problem.parameters))
     spread = np.ptp(values, axis=1) / np.max(np.abs(values), axis=1)
     assert np.all(spread < FIRST_INTEGRAL_TOL)
 

@@ -140,9 +140,8 @@ class CollocationTranscription(DirectTranscription):
         self.constraints.add_expression("collocation", ca.horzcat(*defects))
         self.constraints.add_expression("continuity", ca.horzcat(*continuity))
         interval_costs = ca.mtimes(scheme.weights[None, :], ca.reshape(running, d, n)) * mesh
-        terminal = duration if form.free_time else 0
         self._finish(
-            ca.sum2(interval_costs) + terminal,
+            ca.sum2(interval_costs),
             ca.vertcat(problem_data, mesh.T),
             grid.tol,
             grid.max_iter,
@@ -169,11 +168,10 @@ class CollocationTranscription(DirectTranscription):
         indicator = ca.vertcat(
             ca.fabs(local_end - nodes[:, 1:]), ca.fabs(local_cost - interval_costs)
         )
-        terminal = duration if self.form.free_time else 0
         return ca.Function(
             "resimulate",
             [self.variables.vector, problem_data, mesh],
-            [end[:, -1], ca.sum2(pieces) + terminal, ca.mmin(lowest), indicator],
+            [end[:, -1], ca.sum2(pieces), ca.mmin(lowest), indicator],
         )
 
     def tau_points(self, mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -50,12 +50,11 @@ from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.dynamics import euler_lagrange, first_integrals
-from brach_ocp.model.forms import PARAMETER_NAMES, scales
+from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model, glide_references
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
 #: Index of the drag coefficient in the parameter vector ``p``.
-_C = PARAMETER_NAMES.index("c")
 #: CVODES settings: system (24) is not stiff, and Adams with functional iteration is both
 #: more accurate per step and several times faster than BDF at tolerances near 1e-12; the
 #: sensitivities only steer Newton, so they stay out of the error test. The step limit per
@@ -165,7 +164,8 @@ class ShootingSettings:
 
 def _symbolic_scales(p):
     """``L``, ``V = sqrt(v0² + g L)`` and ``λ`` scale ``L / V³`` from the parameters ``p``."""
-    length, speed = scales(p)
+    refs = glide_references(GLIDE_PARAMETERS.split(p))
+    length, speed = refs["x"][1], refs["v"][1]
     return length, speed, length / speed**3
 
 
@@ -178,11 +178,11 @@ def problem_scales(problem: Problem) -> np.ndarray:
 @lru_cache(maxsize=32)
 def scaled_euler_lagrange(law: DragLaw) -> ca.Function:
     """System (24) on ``ξ`` and scaled states: ``(Z, p) -> (dZ/dξ, d(t V/L)/dξ)``."""
-    states, p = ca.SX.sym("Z", 4), ca.SX.sym("p", len(PARAMETER_NAMES))
+    states, p = ca.SX.sym("Z", 4), GLIDE_PARAMETERS.symbol("p")
     length, speed, lam_scale = _symbolic_scales(p)
     scale = ca.vertcat(length, 1, speed, lam_scale)
-    z = ca.vertcat(p[1], 0, 0, 0) + scale * states
-    dz_dx, dt_dx = euler_lagrange(law)(z, p[_C], p[5])
+    z = ca.vertcat(GLIDE_PARAMETERS.split(p)["y0"], 0, 0, 0) + scale * states
+    dz_dx, dt_dx = euler_lagrange(law)(z, p)
     return ca.Function(
         f"scaled_euler_lagrange_{law.name}",
         [states, p],
@@ -220,7 +220,7 @@ class ShootingSystem:
         self._trajectories: dict[int, ca.Function] = {}
         n = settings.segments
         rhs = scaled_euler_lagrange(law)
-        states, p = ca.SX.sym("Z", 4), ca.SX.sym("p", len(PARAMETER_NAMES))
+        states, p = ca.SX.sym("Z", 4), GLIDE_PARAMETERS.symbol("p")
         rate, time_rate = rhs(states, p)
         self.dae = {"x": states, "p": p, "ode": rate / n, "quad": time_rate / n}
         self.step = self._integrator("shooting_step", 1.0)
@@ -229,11 +229,13 @@ class ShootingSystem:
             "start": self.unknowns.add_expression("start", ca.MX.sym("start", 2)),
             "nodes": self.unknowns.add_expression("nodes", ca.MX.sym("nodes", 4, n - 1)),
         }
-        w, p = self.unknowns.vector, ca.MX.sym("p", len(PARAMETER_NAMES))
+        w, p = self.unknowns.vector, GLIDE_PARAMETERS.symbol("p", ca.MX)
         self._symbols = (w, p)
-        length = p[2] - p[0]
+        named = GLIDE_PARAMETERS.split(p)
+        length = named["x1"] - named["x0"]
         ends = self.step.map(n)(x0=self._initial_states(p), p=ca.repmat(p, 1, n))["xf"]
-        terminal = ca.vertcat(ends[0, n - 1] - (p[3] - p[1]) / length, ends[3, n - 1])
+        rise = (named["y1"] - named["y0"]) / length
+        terminal = ca.vertcat(ends[0, n - 1] - rise, ends[3, n - 1])
         residuals = ca.vertcat(ca.vec(ends[:, : n - 1] - self._blocks["nodes"]), terminal)
         self.residual = ca.Function("shooting_residual", [w, p], [residuals], ["w", "p"], ["r"])
         self.rootfinders = {
@@ -257,7 +259,8 @@ class ShootingSystem:
         """Scaled states at the start of every segment, ``4 × segments``."""
         start, nodes = self._blocks["start"], self._blocks["nodes"]
         _, speed, _ = _symbolic_scales(p)
-        return ca.horzcat(ca.vertcat(0, start[0], p[4] / speed, start[1]), nodes)
+        v0 = GLIDE_PARAMETERS.split(p)["v0"]
+        return ca.horzcat(ca.vertcat(0, start[0], v0 / speed, start[1]), nodes)
 
     def _integrator(self, name: str, grid) -> ca.Function:
         tol = self.settings.integrator_tol
@@ -376,13 +379,11 @@ def scales_with_coefficient(law: DragLaw) -> bool:
 @lru_cache(maxsize=32)
 def homotopy_law(law: DragLaw, c: float) -> DragLaw:
     """``σ r(v; c)`` with the coefficient slot carrying ``σ`` (for laws not linear in ``c``)."""
-    return DragLaw(f"{law.name}_homotopy", lambda v, sigma: sigma * law.expression(v, c))
+    return DragLaw(f"{law.name}_homotopy", lambda v, sigma, y: sigma * law.expression(v, c, y))
 
 
 def _with_coefficient(problem: Problem, value: float) -> list[float]:
-    p = list(problem.parameters)
-    p[_C] = value
-    return p
+    return problem.with_(c=value).parameters
 
 
 @dataclass
@@ -648,10 +649,14 @@ def first_integral_drift(problem: Problem, z: np.ndarray) -> tuple[dict, dict]:
     Returns the drifts and the values at ``x0``. A first integral that is nearly zero is
     measured against ``_INTEGRAL_FLOOR / V`` instead (both have the units of ``1 / v``).
     """
-    values = np.array(first_integrals(problem.drag_law).map(z.shape[1])(z, problem.c, problem.g))
+    law = problem.drag_law
+    values = np.array(first_integrals(law).map(z.shape[1])(z, problem.parameters))
     floor = _INTEGRAL_FLOOR / problem.speed_scale
     drift, integrals = {}, {}
+    has = glide_graph_model(law).first_integrals()
     for row, name in enumerate(("C", "H")):
+        if {"C": "lambda_y", "H": "H"}[name] not in has:  # C needs y cyclic (docs/model.md §5)
+            continue
         deviation = np.max(np.abs(values[row] - values[row, 0]))
         drift[name] = float(deviation / max(np.max(np.abs(values[row])), floor))
         integrals[name] = float(values[row, 0])

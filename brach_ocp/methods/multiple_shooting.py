@@ -154,8 +154,7 @@ class MultipleShootingTranscription(DirectTranscription):
         ends, running = self._shoot(nodes, controls, duration, parameters)
         self.constraints = Layout()
         self.constraints.add_expression("continuity", nodes[:, 1:] - ends)
-        free_time = duration if form.free_time else 0
-        self._finish(ca.sum2(running) + free_time, parameters, grid.tol, grid.max_iter)
+        self._finish(ca.sum2(running), parameters, grid.tol, grid.max_iter)
         widths = ca.DM.ones(1, n) / n
         end, pieces, lowest = interval_resimulator(form, grid.roots).mapaccum(n)(
             nodes[:, 0], self._knots(controls), duration, parameters, widths
@@ -163,7 +162,7 @@ class MultipleShootingTranscription(DirectTranscription):
         self._resimulate = ca.Function(
             "resimulate",
             [self.variables.vector, parameters],
-            [end[:, -1], ca.sum2(pieces) + free_time, ca.mmin(lowest)],
+            [end[:, -1], ca.sum2(pieces), ca.mmin(lowest)],
         )
 
     def _knots(self, controls):

@@ -12,7 +12,7 @@ on each interval the cubic is in Hermite form.
 
 The speed equation (30), ``ṽ(x0) = v0``, and the flight time (31) are integrated along ``x`` by
 a fixed-step RK4 written in CasADi (``dv/dx`` and ``dt/dx`` from the model's
-:func:`~brach_ocp.model.dynamics.graph_ode`), with ``substeps`` steps per spline interval; the
+:class:`~brach_ocp.model.forms.GraphForm`), with ``substeps`` steps per spline interval; the
 steps end on the knots, so the integrand is smooth on every step. Ipopt minimises the time with
 exact derivatives. The optimal spline is then re-simulated from ``v0`` with at least twice finer
 steps (the dense samples of the solution); if that changes the flight time by more than
@@ -51,8 +51,8 @@ from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.dynamics import graph_ode
-from brach_ocp.model.forms import MIN_SCALED_SPEED, PARAMETER_NAMES, scales
+from brach_ocp.model.forms import MIN_SCALED_SPEED, GraphForm
+from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_references
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -143,13 +143,12 @@ def rk4_step(law: DragLaw) -> ca.Function:
     """
     w, h = ca.SX.sym("w"), ca.SX.sym("h")
     eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
-    p = ca.SX.sym("p", len(PARAMETER_NAMES))
-    y0, g, c = p[1], p[5], p[6]
-    length, speed = scales(p)
+    p = GLIDE_PARAMETERS.symbol("p")
+    graph = GraphForm(law).dynamics()
 
     def rhs(speed_ratio, k):
-        _, dv_dx, dt_dx = graph_ode(law)(y0 + length * eta[k], speed * speed_ratio, u[k], c, g)
-        return dv_dx * length / speed, dt_dx * speed
+        rate, running = graph(ca.vertcat(eta[k], speed_ratio), u[k], 1, p)
+        return rate[1], running
 
     k1 = rhs(w, 0)
     k2 = rhs(w + h / 2 * k1[0], 1)
@@ -175,7 +174,7 @@ def _guarded_step(law: DragLaw) -> ca.Function:
     """
     w, h, low = ca.SX.sym("w"), ca.SX.sym("h"), ca.SX.sym("low")
     eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
-    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    p = GLIDE_PARAMETERS.symbol("p")
     reached = rk4_step(law)(w, eta, u, h, p)[0]
     resolved = ca.logic_and(reached > low, ca.fabs(reached - w) < w / 2)
     return ca.Function(
@@ -249,10 +248,11 @@ class SplineTranscription:
         eta = self.variables.add("ordinates", n)
         slopes = self.variables.add("slopes", n + 2)
         speeds = self.variables.add("speeds", options.substeps, n + 1)
-        p = ca.SX.sym("p", len(PARAMETER_NAMES))
-        length = p[2] - p[0]
-        ordinates = ca.vertcat(0, eta, (p[3] - p[1]) / length)
-        start = p[4] / ca.sqrt(p[4] ** 2 + p[5] * length)
+        p = GLIDE_PARAMETERS.symbol("p")
+        named = GLIDE_PARAMETERS.split(p)
+        refs = glide_references(named)
+        ordinates = ca.vertcat(0, eta, (named["y1"] - named["y0"]) / refs["y"][1])
+        start = named["v0"] / refs["v"][1]
         heights, steep = self.grid.data(ordinates, slopes)
         starts = ca.horzcat(start, ca.vec(speeds)[:-1].T)
         steps = self._step.map(self.grid.steps)

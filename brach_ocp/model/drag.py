@@ -1,7 +1,8 @@
-"""Drag laws r(v): the tangential drag deceleration R(v)/m of eq. (13), in m/s².
+"""Drag laws r(v, y): the tangential drag deceleration R/m of eq. (13), in m/s².
 
-Each law is written once as a CasADi expression in the speed ``v`` and the coefficient ``c``
-(paper eqs. (32)-(34)); its derivative ``r'(v)`` is obtained by automatic differentiation.
+Each law is written once as a CasADi expression in the speed ``v``, the coefficient ``c`` and
+the height ``y`` (paper eqs. (32)-(34) do not depend on ``y``; docs/model.md §7 gives a law that
+does); its derivative ``r'(v)`` is obtained by automatic differentiation.
 """
 
 from __future__ import annotations
@@ -12,20 +13,20 @@ from functools import cached_property, lru_cache
 
 import casadi as ca
 
-DragExpression = Callable[[ca.SX, ca.SX], ca.SX]
+DragExpression = Callable[[ca.SX, ca.SX, ca.SX], ca.SX]
 
 
 @dataclass(frozen=True)
 class DragLaw:
-    """A drag deceleration law ``r(v; c)``.
+    """A drag deceleration law ``r(v, y; c)``.
 
     Parameters
     ----------
     name : str
         Identifier used in configs, caches and result files.
     expression : callable
-        ``expression(v, c)`` returning a CasADi expression; written with CasADi operations so
-        that it can be differentiated.
+        ``expression(v, c, y)`` returning a CasADi expression; written with CasADi operations
+        so that it can be differentiated.
     """
 
     name: str
@@ -33,16 +34,21 @@ class DragLaw:
 
     @cached_property
     def function(self) -> ca.Function:
-        """CasADi Function ``r(v, c)``."""
-        v, c = ca.SX.sym("v"), ca.SX.sym("c")
-        return ca.Function(f"r_{self.name}", [v, c], [self.expression(v, c)], ["v", "c"], ["r"])
+        """CasADi Function ``r(v, c, y)``."""
+        v, c, y = ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")
+        r = self.expression(v, c, y)
+        return ca.Function(f"r_{self.name}", [v, c, y], [r], ["v", "c", "y"], ["r"])
 
     @cached_property
-    def derivative(self) -> ca.Function:
-        """CasADi Function ``r'(v, c) = dr/dv``, by automatic differentiation."""
-        v, c = ca.SX.sym("v"), ca.SX.sym("c")
-        dr = ca.jacobian(self.function(v, c), v)
-        return ca.Function(f"dr_{self.name}", [v, c], [dr], ["v", "c"], ["dr_dv"])
+    def derivative_function(self) -> ca.Function:
+        """CasADi Function ``r'(v, c, y) = ∂r/∂v``, by automatic differentiation."""
+        v, c, y = ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")
+        dr = ca.jacobian(self.function(v, c, y), v)
+        return ca.Function(f"dr_{self.name}", [v, c, y], [dr], ["v", "c", "y"], ["dr_dv"])
+
+    def derivative(self, v, c, y=0.0):
+        """Evaluate ``r'(v, y; c)`` (numbers or CasADi symbols)."""
+        return self.derivative_function(v, c, y)
 
     def __getstate__(self) -> dict:
         """Pickle the law, not its cached CasADi Functions (they are rebuilt on demand)."""
@@ -51,29 +57,35 @@ class DragLaw:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
 
-    def __call__(self, v, c):
-        """Evaluate ``r(v; c)`` (numbers or CasADi symbols)."""
-        return self.function(v, c)
+    def __call__(self, v, c, y=0.0):
+        """Evaluate ``r(v, y; c)`` (numbers or CasADi symbols)."""
+        return self.function(v, c, y)
 
     @property
     def vanishes_at_zero_coefficient(self) -> bool:
-        """True if ``r(v; 0) = 0`` at a probe speed, so that ``c = 0`` means no drag."""
-        return float(self.function(1.234, 0.0)) == 0.0
+        """True if ``r(v, y; 0) = 0`` at a probe point, so that ``c = 0`` means no drag."""
+        return float(self.function(1.234, 0.0, 0.567)) == 0.0
+
+    @cached_property
+    def depends_on_height(self) -> bool:
+        """True if the expression depends on the height ``y``."""
+        v, c, y = ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")
+        return bool(ca.depends_on(ca.SX(self.expression(v, c, y)), y))
 
 
-def _none(v, c):
+def _none(v, c, y):
     return 0 * v
 
 
-def _constant(v, c):
+def _constant(v, c, y):
     return c + 0 * v
 
 
-def _linear(v, c):
+def _linear(v, c, y):
     return c * v
 
 
-def _quadratic(v, c):
+def _quadratic(v, c, y):
     return c * v**2
 
 
@@ -87,14 +99,15 @@ DRAG_LAWS: dict[str, DragLaw] = {
 
 @lru_cache(maxsize=64)
 def custom_drag_law(function: Callable, name: str = "custom") -> DragLaw:
-    """Wrap a user function ``r(v)`` or ``r(v, c)`` written with CasADi operations.
+    """Wrap a user function ``r(v)``, ``r(v, c)`` or ``r(v, c, y)`` written with CasADi operations.
 
     The same function always gives the same law, so solvers built for it are reused.
 
     Parameters
     ----------
     function : callable
-        Either ``r(v)`` or ``r(v, c)``; it is probed with CasADi symbols.
+        ``r(v)``, ``r(v, c)`` or ``r(v, c, y)`` (``y`` the height); it is probed with CasADi
+        symbols, with the most arguments first.
     name : str
         Name of the law in results and caches.
 
@@ -102,27 +115,40 @@ def custom_drag_law(function: Callable, name: str = "custom") -> DragLaw:
     -------
     DragLaw
     """
-    v, c = ca.SX.sym("v"), ca.SX.sym("c")
-    try:
-        function(v, c)
-        expression = function
-    except TypeError:
-        try:
-            function(v)
-        except Exception as error:
-            raise TypeError(
-                f"drag: expected a function r(v) or r(v, c) of CasADi symbols, got {function!r} "
-                f"which failed with: {error}"
-            ) from None
-        expression = lambda v, c: function(v)  # noqa: E731
+    expression = _expression_of(function)
     _check_scalar(expression, function)
     return DragLaw(name, expression)
+
+
+def _expression_of(function: Callable) -> DragExpression:
+    """``function`` as ``expression(v, c, y)``, whichever of its three signatures it has."""
+    v, c, y = ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")
+    adapters = (
+        lambda v, c, y: function(v, c, y),
+        lambda v, c, y: function(v, c),
+        lambda v, c, y: function(v),
+    )
+    error: Exception | None = None
+    for adapter in adapters:
+        try:
+            adapter(v, c, y)
+        except TypeError as failure:
+            error = failure
+            continue
+        except Exception as failure:
+            error = failure
+            break
+        return adapter
+    raise TypeError(
+        f"drag: expected a function r(v), r(v, c) or r(v, c, y) of CasADi symbols, got "
+        f"{function!r} which failed with: {error}"
+    ) from None
 
 
 def _check_scalar(expression: DragExpression, function: Callable) -> None:
     """Raise unless ``expression`` gives one CasADi scalar for scalar symbols."""
     try:
-        value = ca.SX(expression(ca.SX.sym("v"), ca.SX.sym("c")))
+        value = ca.SX(expression(ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")))
     except (TypeError, NotImplementedError, RuntimeError) as error:
         raise TypeError(
             f"drag: expected r(v) built from CasADi operations, got {function!r} "

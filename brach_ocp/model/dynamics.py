@@ -1,14 +1,18 @@
-"""The equations of motion, the cost and the Euler equations, each written once in CasADi.
+"""The Pontryagin system of the graph form written in the paper's variables (docs/model.md §4-5).
 
-Every method builds on these Functions:
+The paper's indirect method works with ``z = (y, y', v, λ)``: height, slope, speed and the
+multiplier ``λ`` of constraint (12). Everything here is derived from the graph-form model
+(:func:`~brach_ocp.model.glide.glide_graph_model`) and its Hamiltonian
+``ℋ = L + p_y f_y + p_v f_v`` by automatic differentiation (:meth:`OptimalControlModel.pontryagin
+<brach_ocp.model.ocp.OptimalControlModel.pontryagin>`), through the relations of §5:
 
-* :func:`tangential_acceleration` -- the kinetic-energy theorem (11): ``dv/dt = -g sin θ - r(v)``;
-* :func:`graph_ode` -- the paper's graph form in ``x``: ``y' = u``, ``v'`` from constraint (12),
-  and the time integrand ``F = s / v`` of (16);
-* :func:`time_ode` -- the equivalent time-domain form, states ``(x, y, v)``, control ``θ``;
-* :func:`euler_lagrange` -- system (24) for ``z = (y, y', v, λ)``, derived by automatic
-  differentiation of ``F* = F + λ G`` (20) for any drag law;
-* :func:`first_integrals` -- ``C = ∂F*/∂y'`` and ``H = y' C + λ v v' - F`` (model.md).
+* ``p_v = -λ v``;
+* ``p_y`` from the stationarity ``∂ℋ/∂y' = 0`` (linear in the costates);
+* ``C = -p_y`` and ``H = -ℋ`` (the paper's first integrals).
+
+Written back in these variables, the system is system (24) as printed in the paper (a test
+checks it), and it stays right for a height-dependent drag ``r(v, y)`` where ``C`` is no longer
+constant.
 """
 
 from __future__ import annotations
@@ -18,105 +22,55 @@ from functools import cache
 import casadi as ca
 
 from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model
 
 
-def tangential_acceleration(law: DragLaw, v, sin_theta, c, g):
-    """Tangential acceleration ``dv/dt = -g sin θ - r(v)`` (kinetic-energy theorem (11))."""
-    return -g * sin_theta - law(v, c)
-
-
-def constraint_g(law: DragLaw, slope, v, dv_dx, c, g):
-    """Non-holonomic constraint (12): ``G = v v' + g y' + r(v) s`` (zero on a trajectory)."""
-    s = ca.sqrt(1 + slope**2)
-    return v * dv_dx - s * tangential_acceleration(law, v, slope / s, c, g)
-
-
-def time_integrand(slope, v):
-    """Integrand (16) of the flight time (1): ``F = sqrt(1 + y'²) / v``."""
-    return ca.sqrt(1 + slope**2) / v
-
-
-@cache
-def graph_ode(law: DragLaw) -> ca.Function:
-    """Graph form in ``x``: ``(y, v, u, c, g) -> (y', v', dt/dx)``.
-
-    ``v'`` solves constraint (12) ``G = 0``, which is linear in ``v'``.
-    """
-    y, v, u, c, g = (ca.SX.sym(n) for n in ("y", "v", "u", "c", "g"))
-    dv = ca.SX.sym("dv")
-    constraint = constraint_g(law, u, v, dv, c, g)
-    dv_dx = -ca.substitute(constraint, dv, 0) / ca.jacobian(constraint, dv)
-    return ca.Function(
-        f"graph_ode_{law.name}",
-        [y, v, u, c, g],
-        [u, ca.simplify(dv_dx), time_integrand(u, v)],
-        ["y", "v", "u", "c", "g"],
-        ["dy_dx", "dv_dx", "dt_dx"],
+def _paper_variables(law: DragLaw) -> dict[str, ca.SX]:
+    """Symbols ``z = (y, y', v, λ)`` and ``p``, with the costates and the Pontryagin terms."""
+    model = glide_graph_model(law)
+    z, p = ca.SX.sym("z", 4), GLIDE_PARAMETERS.symbol("p")
+    y, slope, v, lam = z[0], z[1], z[2], z[3]
+    states = ca.vertcat(y, v)
+    costate_y, costate_v = ca.SX.sym("p_y"), -lam * v
+    _, _, _, stationarity, _ = model.pontryagin(0, states, ca.vertcat(costate_y, costate_v), slope, p)
+    costate_y_value = -ca.substitute(stationarity, costate_y, 0) / ca.jacobian(
+        stationarity, costate_y
     )
-
-
-@cache
-def time_ode(law: DragLaw) -> ca.Function:
-    """Time form: ``(x, y, v, θ, c, g) -> (ẋ, ẏ, v̇)`` with ``θ`` the path angle."""
-    x, y, v, theta, c, g = (ca.SX.sym(n) for n in ("x", "y", "v", "theta", "c", "g"))
-    dv_dt = tangential_acceleration(law, v, ca.sin(theta), c, g)
-    return ca.Function(
-        f"time_ode_{law.name}",
-        [x, y, v, theta, c, g],
-        [v * ca.cos(theta), v * ca.sin(theta), dv_dt],
-        ["x", "y", "v", "theta", "c", "g"],
-        ["dx_dt", "dy_dt", "dv_dt"],
-    )
-
-
-def _augmented_integrand(law: DragLaw) -> dict[str, ca.SX]:
-    """Symbols and ``F* = F + λ G`` (20), with ``v'`` a free symbol ``dv``."""
-    names = ("y", "slope", "v", "lam", "c", "g", "dv")
-    sym = {name: ca.SX.sym(name) for name in names}
-    constraint = constraint_g(law, sym["slope"], sym["v"], sym["dv"], sym["c"], sym["g"])
-    sym["G"] = constraint
-    sym["F*"] = time_integrand(sym["slope"], sym["v"]) + sym["lam"] * constraint
-    sym["dv_dx"] = graph_ode(law)(0, sym["v"], sym["slope"], sym["c"], sym["g"])[1]
-    sym["z"] = ca.vertcat(sym["y"], sym["slope"], sym["v"], sym["lam"])
-    return sym
+    costates = ca.vertcat(costate_y_value, costate_v)
+    hamiltonian, rate, d_costate, _, d_slope = model.pontryagin(0, states, costates, slope, p)
+    running = model.dynamics(0, states, slope, p)[1]
+    return {
+        "z": z, "p": p, "v": v, "lam": lam, "rate": rate, "running": running,
+        "costates": costates, "d_costate": d_costate, "d_slope": d_slope, "H": hamiltonian,
+    }  # fmt: skip
 
 
 @cache
 def euler_lagrange(law: DragLaw) -> ca.Function:
-    """System (24): ``(z, c, g) -> (z', dt/dx)`` with ``z = (y, y', v, λ)``.
+    """System (24): ``(z, p) -> (z', dt/dx)`` with ``z = (y, y', v, λ)``.
 
-    Derived, not retyped: ``v'`` from ``G = 0``; ``λ'`` from the ``v`` Euler equation
-    ``∂F*/∂v - d/dx (λ ∂G/∂v') = 0``; ``y''`` from ``dC/dx = 0`` with ``C = ∂F*/∂y'`` (the
-    ``y`` equation, since ``F*`` does not depend on ``y``).
+    ``λ' = d(-p_v / v)/dx`` with ``p_v'`` from ``-∂ℋ/∂v`` and ``y''`` from ``d/dx ∂ℋ/∂y' = 0``.
     """
-    s = _augmented_integrand(law)
-    slope, v, lam, dv = s["slope"], s["v"], s["lam"], s["dv"]
-    weight = ca.jacobian(s["G"], dv)  # ∂G/∂v' = v
-    d_lam = (ca.jacobian(s["F*"], v) - lam * ca.jacobian(weight, v) * dv) / weight
-    first_integral = ca.jacobian(s["F*"], slope)
-    curvature = -(
-        ca.jacobian(first_integral, v) * dv + ca.jacobian(first_integral, lam) * d_lam
-    ) / ca.jacobian(first_integral, slope)
-    rhs = ca.substitute(ca.vertcat(slope, curvature, dv, d_lam), dv, s["dv_dx"])
+    s = _paper_variables(law)
+    v, rate = s["v"], s["rate"]
+    d_lam = -(s["d_costate"][1] * v - s["costates"][1] * rate[1]) / v**2
+    rhs = ca.vertcat(rate[0], s["d_slope"], rate[1], d_lam)
     return ca.Function(
         f"euler_lagrange_{law.name}",
-        [s["z"], s["c"], s["g"]],
-        [ca.simplify(rhs), time_integrand(slope, v)],
-        ["z", "c", "g"],
+        [s["z"], s["p"]],
+        [rhs, s["running"]],
+        ["z", "p"],
         ["dz_dx", "dt_dx"],
     )
 
 
 @cache
 def first_integrals(law: DragLaw) -> ca.Function:
-    """First integrals along an extremal: ``(z, c, g) -> (C, H)`` (model.md, section 3).
+    """The paper's ``C = -p_y`` and ``H = -ℋ`` along an extremal: ``(z, p) -> (C, H)``.
 
-    ``C = ∂F*/∂y'`` and ``H = y' ∂F*/∂y' + v' ∂F*/∂v' - F*``, evaluated with ``G = 0``.
+    ``H`` is constant because the graph form is autonomous in ``x``; ``C`` only where ``y`` is
+    cyclic (a law free of ``y``; docs/model.md §5).
     """
-    s = _augmented_integrand(law)
-    first_integral = ca.jacobian(s["F*"], s["slope"])
-    hamiltonian = s["slope"] * first_integral + s["dv"] * ca.jacobian(s["F*"], s["dv"]) - s["F*"]
-    values = ca.substitute(ca.vertcat(first_integral, hamiltonian), s["dv"], s["dv_dx"])
-    return ca.Function(
-        f"first_integrals_{law.name}", [s["z"], s["c"], s["g"]], [values], ["z", "c", "g"], ["CH"]
-    )
+    s = _paper_variables(law)
+    values = ca.vertcat(-s["costates"][0], -s["H"])
+    return ca.Function(f"first_integrals_{law.name}", [s["z"], s["p"]], [values], ["z", "p"], ["CH"])

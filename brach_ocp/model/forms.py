@@ -1,25 +1,28 @@
-"""Scaled optimal-control formulations of the model, shared by every direct method.
+"""Scaled optimal-control formulations of the glide model, shared by every direct method.
 
-A form maps the model Functions of :mod:`brach_ocp.model.dynamics` onto dimensionless
-variables on ``τ ∈ [0, 1]``: lengths over ``L = x1 - x0``, speeds over ``V = sqrt(v0² + g L)``,
-times over ``L / V``. Every quantity then is of order one, which keeps Ipopt at a few
-iterations. The parameter vector is ``p = [x0, y0, x1, y1, v0, g, c]`` so that one built solver
-serves every problem of the same drag law.
+A form is a model of :mod:`brach_ocp.model.glide` (the time form itself, or the graph form
+derived from it by the change of independent variable) on ``τ ∈ [0, 1]`` in dimensionless
+variables: each state is ``(value - offset) / scale`` with the model's declared reference
+magnitudes (docs/model.md §9), and the cost is in units of the time scale ``L / V``. Every
+quantity then is of order one, which keeps Ipopt at a few iterations. The NLP parameters are
+the model's named parameters, so one built solver serves every problem of the same drag law.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.dynamics import graph_ode, time_ode
-from brach_ocp.model.problem import Problem, speed_scale
+from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model, glide_model
+from brach_ocp.model.ocp import OptimalControlModel
+from brach_ocp.model.problem import Problem
 
-PARAMETER_NAMES = ("x0", "y0", "x1", "y1", "v0", "g", "c")
+PARAMETER_NAMES = GLIDE_PARAMETERS.names
 #: Lower bound of the scaled speed ``v / V``: ``v`` stays strictly positive.
 MIN_SCALED_SPEED = 1e-4
 #: Largest slope ``|y'|`` the graph form may use; reaching it means a vertical tangent.
@@ -30,10 +33,28 @@ _GUESS_SLOPE = 20.0
 _GUESS_MIN_SPEED = 0.05
 
 
-def scales(p) -> tuple:
-    """``L = x1 - x0`` and ``V`` (:func:`~brach_ocp.model.problem.speed_scale`) from ``p``."""
-    length = p[2] - p[0]
-    return length, speed_scale(p[4], p[5], length)
+def scaled_dynamics(model: OptimalControlModel, name: str) -> ca.Function:
+    """``(X, U, T, p) -> (dX/dτ, dJ/dτ)`` of an autonomous ``model`` in scaled variables.
+
+    With ``z = offset + scale X`` and ``s = s0 + S T τ`` (``S`` the scale of the independent
+    variable, ``T`` the scaled span), ``dX/dτ = f S T / scale`` and ``dJ/dτ = L S T / t_ref``
+    with ``t_ref`` the time scale: ``J`` is the flight time over ``L / V`` (docs/model.md §9).
+    """
+    states = ca.SX.sym("X", len(model.states))
+    control, duration = ca.SX.sym("U", len(model.controls)), ca.SX.sym("T")
+    p = GLIDE_PARAMETERS.symbol("p")
+    refs = model.references(model.parameters.split(p))
+    offsets = ca.vertcat(*(refs[n][0] for n in model.states))
+    sizes = ca.vertcat(*(refs[n][1] for n in model.states))
+    span = refs[model.independent.name][1] * duration
+    rate, running = model.dynamics(0, offsets + sizes * states, control, p)
+    return ca.Function(
+        name,
+        [states, control, duration, p],
+        [rate * span / sizes, running * span / refs["t"][1]],
+        ["X", "U", "T", "p"],
+        ["dX", "dJ"],
+    )
 
 
 @dataclass(frozen=True)
@@ -42,30 +63,29 @@ class Form:
 
     law: DragLaw
     name = "form"
-    state_names: tuple[str, ...] = ()
-    free_time = False
+
+    @property
+    def model(self) -> OptimalControlModel:
+        """The model this form transcribes."""
+        raise NotImplementedError
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the states."""
+        return self.model.states.names
 
     @property
     def n_states(self) -> int:
         """Number of states."""
         return len(self.state_names)
 
-    def dynamics(self) -> ca.Function:
-        """Scaled dynamics ``(X, U, T, p) -> (dX/dτ, running cost)``; cost ``J = t V / L``."""
-        states = ca.SX.sym("X", self.n_states)
-        control, duration = ca.SX.sym("U"), ca.SX.sym("T")
-        p = ca.SX.sym("p", len(PARAMETER_NAMES))
-        rate, running = self._scaled_rhs(states, control, duration, p)
-        return ca.Function(
-            f"{self.name}_{self.law.name}",
-            [states, control, duration, p],
-            [rate, running],
-            ["X", "U", "T", "p"],
-            ["dX", "dJ"],
-        )
+    @cached_property
+    def _dynamics(self) -> ca.Function:
+        return scaled_dynamics(self.model, f"{self.name}_{self.law.name}")
 
-    def _scaled_rhs(self, states, control, duration, p):
-        raise NotImplementedError
+    def dynamics(self) -> ca.Function:
+        """Scaled dynamics ``(X, U, T, p) -> (dX/dτ, running cost)`` (:func:`scaled_dynamics`)."""
+        return self._dynamics
 
     def unsupported(self, problem: Problem) -> str:
         """Why this form cannot represent ``problem`` (empty if it can)."""
@@ -82,13 +102,11 @@ class GraphForm(Form):
     """The paper's graph form in ``x`` (section 3): states ``(y, v)``, control ``u = y'``."""
 
     name = "graph"
-    state_names: tuple[str, ...] = ("y", "v")
 
-    def _scaled_rhs(self, states, control, duration, p):
-        length, speed = scales(p)
-        g, c = p[5], p[6]
-        dy_dx, dv_dx, dt_dx = graph_ode(self.law)(0, speed * states[1], control, c, g)
-        return ca.vertcat(dy_dx, dv_dx * length / speed), dt_dx * speed
+    @property
+    def model(self) -> OptimalControlModel:
+        """The glide in ``x`` (:func:`~brach_ocp.model.glide.glide_graph_model`)."""
+        return glide_graph_model(self.law)
 
     def unsupported(self, problem: Problem) -> str:
         """The graph form divides by ``v``: a start from rest needs ``form='time'``."""
@@ -136,16 +154,11 @@ class TimeForm(Form):
     """The time-domain form: states ``(x, y, v)``, control the path angle ``θ``, free ``T``."""
 
     name = "time"
-    state_names: tuple[str, ...] = ("x", "y", "v")
-    free_time = True
 
-    def _scaled_rhs(self, states, control, duration, p):
-        length, speed = scales(p)
-        g, c = p[5], p[6]
-        dx_dt, dy_dt, dv_dt = time_ode(self.law)(0, 0, speed * states[2], control, c, g)
-        factor = duration / speed
-        rate = ca.vertcat(dx_dt * factor, dy_dt * factor, dv_dt * factor * length / speed)
-        return rate, 0 * duration
+    @property
+    def model(self) -> OptimalControlModel:
+        """The glide in time (:func:`~brach_ocp.model.glide.glide_model`)."""
+        return glide_model(self.law)
 
     def bounds(self, problem: Problem) -> dict[str, np.ndarray]:
         """Scaled state and control bounds, with the fixed end values."""

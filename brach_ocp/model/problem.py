@@ -7,7 +7,10 @@ import numbers
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from brach_ocp.model.drag import DRAG_LAWS, DragLaw, custom_drag_law
+from brach_ocp.model.glide import GLIDE_PARAMETERS, speed_scale
 
 PAPER_DATA = {"x0": 0.0, "y0": 3000.0, "x1": 2000.0, "y1": 3000.0, "v0": 200.0, "g": 9.81}
 
@@ -26,11 +29,6 @@ def _finite_number(name: str, value: Any) -> float:
         limit = MAGNITUDE_LIMITS[name]
         raise ValueError(f"{name}: expected a magnitude at most {limit:g}, got {value!r}")
     return float(value)
-
-
-def speed_scale(v0, g, length):
-    """``V = sqrt(v0² + g L)``, the speed scale of every method (numbers or CasADi symbols)."""
-    return (v0**2 + g * length) ** 0.5
 
 
 def resolve_drag(drag: Any) -> DragLaw:
@@ -84,7 +82,7 @@ class Problem:
     drag_law: DragLaw = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for name in ("x0", "y0", "x1", "y1", "v0", "g", "c"):
+        for name in GLIDE_PARAMETERS:
             object.__setattr__(self, name, _finite_number(name, getattr(self, name)))
         if self.x1 <= self.x0:
             raise ValueError(f"x1: expected a value greater than x0 = {self.x0}, got {self.x1}")
@@ -140,6 +138,7 @@ class Problem:
         )
 
     @property
-    def parameters(self) -> list[float]:
-        """Numeric NLP parameter vector ``[x0, y0, x1, y1, v0, g, c]``."""
-        return [self.x0, self.y0, self.x1, self.y1, self.v0, self.g, self.c]
+    def parameters(self) -> np.ndarray:
+        """The glide model's named parameters (:data:`~brach_ocp.model.glide.GLIDE_PARAMETERS`)
+        as the numeric vector of every built solver."""
+        return GLIDE_PARAMETERS.pack(self)

@@ -1,0 +1,92 @@
+"""The paper's glide as an :class:`~brach_ocp.model.ocp.OptimalControlModel` (docs/model.md §2).
+
+States ``x, y, v``, control the path angle ``θ``, the kinetic-energy theorem (11)
+``dv/dt = -g sin θ - r(v, y)`` and the minimum of the flight time (1). The graph form of the
+paper (section 3) is derived from it by the change of independent variable to ``x`` with the
+slope ``y' = tan θ`` as control (docs/model.md §3).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import casadi as ca
+
+from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.ocp import NamedLayout, OptimalControlModel, Quantity
+
+#: The glide's parameters: the problem data of every solver, in one place.
+GLIDE_PARAMETERS = NamedLayout(
+    (
+        Quantity("x0", "m", "start range"),
+        Quantity("y0", "m", "start height"),
+        Quantity("x1", "m", "target range"),
+        Quantity("y1", "m", "target height"),
+        Quantity("v0", "m/s", "initial speed"),
+        Quantity("g", "m/s^2", "gravity"),
+        Quantity("c", "law units", "drag coefficient"),
+    )
+)
+
+GLIDE_STATES = NamedLayout(
+    (
+        Quantity("x", "m", "range"),
+        Quantity("y", "m", "height (up)"),
+        Quantity("v", "m/s", "speed"),
+    )
+)
+
+SLOPE = Quantity("slope", "1", "path slope dy/dx = tan θ")
+
+
+def speed_scale(v0, g, length):
+    """``V = sqrt(v0² + g L)``, the speed scale of every method (docs/model.md §9)."""
+    return (v0**2 + g * length) ** 0.5
+
+
+def glide_references(p: dict) -> dict[str, tuple]:
+    """Reference offset and scale of every variable (docs/model.md §9).
+
+    Lengths over ``L = x1 - x0`` from the start, speeds over ``V``, times over ``L / V``.
+    """
+    length = p["x1"] - p["x0"]
+    speed = speed_scale(p["v0"], p["g"], length)
+    return {
+        "x": (p["x0"], length),
+        "y": (p["y0"], length),
+        "v": (0, speed),
+        "t": (0, length / speed),
+    }
+
+
+@cache
+def glide_model(law: DragLaw) -> OptimalControlModel:
+    """The time form of the glide with drag ``law``, built once per law.
+
+    ``ẋ = v cos θ``, ``ẏ = v sin θ``, ``v̇ = -g sin θ - r(v, y)`` (11), cost ``∫ dt`` (1).
+    """
+
+    def rates(t, z, u, p):
+        theta = u["theta"]
+        return {
+            "x": z["v"] * ca.cos(theta),
+            "y": z["v"] * ca.sin(theta),
+            "v": -p["g"] * ca.sin(theta) - law.expression(z["v"], p["c"], z["y"]),
+        }
+
+    return OptimalControlModel(
+        name=f"glide_{law.name}",
+        independent=Quantity("t", "s", "time"),
+        states=GLIDE_STATES,
+        controls=NamedLayout((Quantity("theta", "rad", "path angle"),)),
+        parameters=GLIDE_PARAMETERS,
+        rates=rates,
+        cost=lambda t, z, u, p: 1,
+        references=glide_references,
+    )
+
+
+@cache
+def glide_graph_model(law: DragLaw) -> OptimalControlModel:
+    """The paper's graph form: :func:`glide_model` in ``x``, control ``y' = tan θ`` (16)."""
+    return glide_model(law).change_independent("x", {"theta": (SLOPE, ca.atan)})

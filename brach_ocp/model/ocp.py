@@ -1,0 +1,263 @@
+"""One symbolic optimal-control model: named variables, dynamics and cost written once in CasADi.
+
+Every method and form is derived from an :class:`OptimalControlModel`:
+
+* the time form is the model itself, scaled by its declared reference magnitudes;
+* the graph form is :meth:`OptimalControlModel.change_independent` (``d/dx = (1/ẋ) d/dt``,
+  docs/model.md §3), generic for any model with ``ẋ > 0``;
+* the indirect method uses :meth:`OptimalControlModel.pontryagin`: the Hamiltonian
+  ``H = L + λᵀ f``, ``λ' = -∂H/∂z`` and ``∂H/∂u = 0`` by automatic differentiation
+  (docs/model.md §5);
+* the first integrals follow from the structure: ``H`` where the model is autonomous, ``λ_z``
+  for every cyclic state ``z`` (:meth:`OptimalControlModel.first_integrals`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A named scalar of a model: its name, unit and meaning."""
+
+    name: str
+    unit: str
+    description: str = ""
+
+
+class NamedLayout:
+    """An ordered set of named scalars stacked in one vector: no positions outside this class."""
+
+    def __init__(self, quantities: tuple[Quantity, ...]) -> None:
+        self.quantities = tuple(quantities)
+        self.names = tuple(q.name for q in self.quantities)
+        if len(set(self.names)) != len(self.names):
+            raise ValueError(f"names: expected distinct names, got {self.names}")
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __iter__(self):
+        return iter(self.names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names
+
+    def index(self, name: str) -> int:
+        """Position of ``name`` in the stacked vector."""
+        return self.names.index(name)
+
+    def symbol(self, prefix: str, kind: type = ca.SX):
+        """A column of fresh symbols, one per name."""
+        return kind.sym(prefix, len(self.names))
+
+    def split(self, vector) -> dict[str, Any]:
+        """The entries of a stacked vector (symbolic or numeric), by name."""
+        return {name: vector[k] for k, name in enumerate(self.names)}
+
+    def stack(self, values: Mapping[str, Any]):
+        """Stack expressions given by name into one CasADi column."""
+        return ca.vertcat(*(values[name] for name in self.names))
+
+    def pack(self, values: Mapping[str, Any]) -> np.ndarray:
+        """Stack numbers given by name (a mapping or an object with those attributes)."""
+        get = values.__getitem__ if isinstance(values, Mapping) else values.__getattribute__
+        return np.array([float(get(name)) for name in self.names])
+
+    def unit(self, name: str) -> str:
+        """Unit of ``name``."""
+        return self.quantities[self.index(name)].unit
+
+
+#: ``rates(s, states, controls, parameters) -> {state: rate}``, each argument a dict of symbols.
+RateExpression = Callable[[Any, dict, dict, dict], dict]
+#: ``cost(s, states, controls, parameters) -> running cost`` (``1`` for minimum time).
+CostExpression = Callable[[Any, dict, dict, dict], Any]
+
+
+@dataclass(frozen=True, eq=False)
+class OptimalControlModel:
+    """Minimise ``∫ L ds`` subject to ``dz/ds = f(s, z, u, p)`` (docs/model.md §2).
+
+    Equality is identity: two models are the same model only if they are the same object, so
+    built solvers and warm starts keyed on a model never mix two models.
+
+    Parameters
+    ----------
+    name : str
+        Identifier in solver names and results.
+    independent : Quantity
+        The independent variable ``s`` (time, or range after a change of variable).
+    states, controls, parameters : tuple of Quantity
+        Named states ``z``, controls ``u`` and parameters ``p``.
+    rates : callable
+        ``rates(s, z, u, p)`` with dicts of symbols, returning ``{state name: dz/ds}``.
+    cost : callable
+        The running cost ``L(s, z, u, p)``.
+    references : callable, optional
+        ``references(p) -> {name: (offset, scale)}`` for the independent variable and the
+        states, with ``p`` a dict of parameters: ``(value - offset) / scale`` is of order one
+        (docs/model.md §9). The independent variable of the original model (``t``) also sets
+        the scale of the cost.
+    notes : dict
+        What a derived model was derived from.
+    """
+
+    name: str
+    independent: Quantity
+    states: NamedLayout
+    controls: NamedLayout
+    parameters: NamedLayout
+    rates: RateExpression
+    cost: CostExpression
+    references: Callable[[dict], dict] | None = None
+    notes: dict = field(default_factory=dict)
+
+    @cached_property
+    def symbols(self) -> dict[str, ca.SX]:
+        """Symbols ``s``, ``z``, ``u``, ``p`` and the expressions ``f`` and ``L`` in them."""
+        s = ca.SX.sym(self.independent.name)
+        z, u, p = self.states.symbol("z"), self.controls.symbol("u"), self.parameters.symbol("p")
+        args = (s, self.states.split(z), self.controls.split(u), self.parameters.split(p))
+        rate = self.states.stack(self.rates(*args))
+        return {"s": s, "z": z, "u": u, "p": p, "f": rate, "L": ca.SX(self.cost(*args))}
+
+    @cached_property
+    def dynamics(self) -> ca.Function:
+        """``(s, z, u, p) -> (f, L)``: the rates and the running cost."""
+        sym = self.symbols
+        return ca.Function(
+            f"{self.name}_dynamics",
+            [sym["s"], sym["z"], sym["u"], sym["p"]],
+            [sym["f"], sym["L"]],
+            ["s", "z", "u", "p"],
+            ["f", "L"],
+        )
+
+    def depends_on(self, name: str) -> bool:
+        """True if ``f`` or ``L`` depends on the state or independent variable ``name``."""
+        sym = self.symbols
+        if name == self.independent.name:
+            target = sym["s"]
+        else:
+            target = sym["z"][self.states.index(name)]
+        return bool(ca.depends_on(ca.vertcat(sym["f"], sym["L"]), target))
+
+    @property
+    def autonomous(self) -> bool:
+        """True if ``f`` and ``L`` do not depend on the independent variable."""
+        return not self.depends_on(self.independent.name)
+
+    @property
+    def cyclic_states(self) -> tuple[str, ...]:
+        """States on which neither ``f`` nor ``L`` depends (their costates are constant)."""
+        return tuple(name for name in self.states if not self.depends_on(name))
+
+    def first_integrals(self) -> tuple[str, ...]:
+        """Names of the first integrals this model has, derived from its structure.
+
+        ``"H"`` (the Hamiltonian) when the model is autonomous, ``"lambda_z"`` for each cyclic
+        state ``z`` (docs/model.md §5).
+        """
+        integrals = ("H",) if self.autonomous else ()
+        return integrals + tuple(f"lambda_{name}" for name in self.cyclic_states)
+
+    def change_independent(
+        self,
+        state: str,
+        control_map: Mapping[str, tuple[Quantity, Callable[[Any], Any]]] | None = None,
+    ) -> OptimalControlModel:
+        """The same problem with ``state`` as independent variable (docs/model.md §3).
+
+        ``dz/dx = f_z / f_x`` and ``L_x = L / f_x`` hold where ``f_x = dx/ds > 0``; the old
+        independent variable drops out of autonomous models (it is the cost for minimum time).
+
+        Parameters
+        ----------
+        state : str
+            The state that becomes the independent variable.
+        control_map : mapping, optional
+            ``{old control: (new control, old = function(new))}``, a change of control
+            (for instance the slope ``tan θ`` for the path angle ``θ``).
+
+        Raises
+        ------
+        ValueError
+            For an unknown state, or a model that depends on its old independent variable.
+        """
+        if state not in self.states:
+            raise ValueError(f"state: expected one of {self.states.names}, got {state!r}")
+        if not self.autonomous:
+            raise ValueError(f"model {self.name}: a change of independent variable needs f(z, u)")
+        control_map = dict(control_map or {})
+        remaining = tuple(q for q in self.states.quantities if q.name != state)
+        new_controls = tuple(
+            control_map[q.name][0] if q.name in control_map else q for q in self.controls.quantities
+        )
+        independent = self.states.quantities[self.states.index(state)]
+        original = self
+
+        def old_controls(u: dict) -> dict:
+            return {
+                name: control_map[name][1](u[control_map[name][0].name])
+                if name in control_map
+                else u[name]
+                for name in original.controls
+            }
+
+        def rates_and_speed(x, z: dict, u: dict, p: dict):
+            full = {**z, state: x}
+            rates = original.rates(0, full, old_controls(u), p)
+            return rates, rates[state], original.cost(0, full, old_controls(u), p)
+
+        def rates(x, z, u, p):
+            full, speed, _ = rates_and_speed(x, z, u, p)
+            return {name: full[name] / speed for name in z}
+
+        def cost(x, z, u, p):
+            _, speed, running = rates_and_speed(x, z, u, p)
+            return running / speed
+
+        return OptimalControlModel(
+            name=f"{self.name}_in_{state}",
+            independent=independent,
+            states=NamedLayout(remaining),
+            controls=NamedLayout(new_controls),
+            parameters=self.parameters,
+            rates=rates,
+            cost=cost,
+            references=self.references,
+            notes={**self.notes, "original": self, "control_map": control_map},
+        )
+
+    @cached_property
+    def pontryagin(self) -> ca.Function:
+        """``(s, z, λ, u, p) -> (H, f, λ', H_u, u')`` from ``H = L + λᵀ f`` by AD.
+
+        ``λ`` are the costates (``p`` in docs/model.md §5), ``λ' = -∂H/∂z``; ``H_u = ∂H/∂u``
+        vanishes on an extremal with an interior control; ``u'`` keeps it zero
+        (``d/ds H_u = 0`` solved for ``u'``), so the control can be carried as a state of the
+        boundary-value problem.
+        """
+        sym = self.symbols
+        lam = self.states.symbol("costate")
+        hamiltonian = sym["L"] + ca.dot(lam, sym["f"])
+        d_lam = -ca.gradient(hamiltonian, sym["z"])
+        stationarity = ca.gradient(hamiltonian, sym["u"])
+        along = ca.jtimes(stationarity, sym["z"], sym["f"]) + ca.jtimes(stationarity, lam, d_lam)
+        along += ca.jacobian(stationarity, sym["s"])
+        d_control = -ca.solve(ca.jacobian(stationarity, sym["u"]), along)
+        return ca.Function(
+            f"{self.name}_pontryagin",
+            [sym["s"], sym["z"], lam, sym["u"], sym["p"]],
+            [hamiltonian, sym["f"], d_lam, stationarity, d_control],
+            ["s", "z", "costate", "u", "p"],
+            ["H", "f", "dlam", "H_u", "du"],
+        )
