@@ -1,0 +1,188 @@
+"""Tabulated functions of one or two variables as smooth CasADi interpolants.
+
+A :class:`Table1D` or :class:`Table2D` holds breakpoints and values, checks them once at
+construction and evaluates as a cubic B-spline interpolant (``ca.interpolant(..., 'bspline')``,
+not-a-knot conditions), which passes through every table value and has continuous first and
+second derivatives, so Ipopt and an indirect method get exact derivatives of any order.
+
+Outside its breakpoints a CasADi B-spline drops to zero.  To keep values and derivatives
+meaningful there, the arguments are clamped to the table's range before the spline is evaluated:
+constant extrapolation, continuous values, zero derivative outside.  A flight envelope that
+leaves the table is a modelling error, so :meth:`Table1D.covers` / :meth:`Table2D.covers` tell
+whether an envelope lies inside, and ``check_covers`` raises ``ValueError`` when it does not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+#: Cubic B-splines with not-a-knot ends need at least four breakpoints per axis.
+MIN_BREAKPOINTS = 4
+
+
+def _breakpoints(table: str, axis: str, values: Any) -> np.ndarray:
+    """Breakpoints as a float array, checked finite, long enough and strictly increasing."""
+    points = np.asarray(values, dtype=float)
+    if points.ndim != 1 or points.size < MIN_BREAKPOINTS:
+        raise ValueError(
+            f"table {table!r}: {axis} breakpoints must be a 1-D sequence of at least "
+            f"{MIN_BREAKPOINTS} numbers, got shape {points.shape}"
+        )
+    if not np.all(np.isfinite(points)):
+        index = int(np.flatnonzero(~np.isfinite(points))[0])
+        raise ValueError(f"table {table!r}: {axis} breakpoint {index} is {points[index]!r}")
+    steps = np.diff(points)
+    if np.any(steps <= 0):
+        index = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise ValueError(
+            f"table {table!r}: {axis} breakpoints must be strictly increasing; breakpoint "
+            f"{index} ({points[index]!r}) does not exceed breakpoint {index - 1} "
+            f"({points[index - 1]!r})"
+        )
+    return points
+
+
+def _values(table: str, values: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Table values as a float array of the breakpoints' shape, checked finite."""
+    array = np.asarray(values, dtype=float)
+    if array.shape != shape:
+        raise ValueError(
+            f"table {table!r}: values have shape {array.shape}, breakpoints need {shape}"
+        )
+    if not np.all(np.isfinite(array)):
+        index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise ValueError(f"table {table!r}: value at index {index} is {array[index]!r}")
+    return array
+
+
+def _inside(points: np.ndarray, lower: float, upper: float) -> bool:
+    """Whether ``[lower, upper]`` lies within the breakpoints' range."""
+    return bool(points[0] <= lower <= upper <= points[-1])
+
+
+def _result(value: Any) -> Any:
+    """A numeric scalar result as a float; expressions and matrices unchanged."""
+    return float(value) if isinstance(value, ca.DM) and value.is_scalar() else value
+
+
+def _clamp(x: Any, points: np.ndarray) -> Any:
+    """``x`` clamped to ``[points[0], points[-1]]``."""
+    return ca.fmin(ca.fmax(x, float(points[0])), float(points[-1]))
+
+
+@dataclass(frozen=True, eq=False)
+class Table1D:
+    """A function ``y(x)`` tabulated at breakpoints ``x_k``, interpolated by a cubic B-spline.
+
+    Parameters
+    ----------
+    name : str
+        Name used in error messages and for the CasADi function.
+    breakpoints : array_like, shape (n,)
+        Strictly increasing, finite, ``n >= 4``.
+    values : array_like, shape (n,)
+        Finite values ``y_k = y(x_k)``.
+    """
+
+    name: str
+    breakpoints: np.ndarray
+    values: np.ndarray
+    _spline: ca.Function = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        points = _breakpoints(self.name, "x", self.breakpoints)
+        values = _values(self.name, self.values, points.shape)
+        object.__setattr__(self, "breakpoints", points)
+        object.__setattr__(self, "values", values)
+        spline = ca.interpolant(self.name, "bspline", [points], values)
+        object.__setattr__(self, "_spline", spline)
+
+    def __call__(self, x: Any) -> Any:
+        """Interpolated value at ``x`` (float or CasADi expression), ``x`` clamped to range."""
+        return _result(self._spline(_clamp(x, self.breakpoints)))
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        """``(x_0, x_{n-1})``, the range the table covers."""
+        return float(self.breakpoints[0]), float(self.breakpoints[-1])
+
+    def covers(self, lower: float, upper: float) -> bool:
+        """Whether the interval ``[lower, upper]`` lies inside the table's range."""
+        return _inside(self.breakpoints, lower, upper)
+
+    def check_covers(self, lower: float, upper: float, what: str = "x") -> None:
+        """Raise ``ValueError`` unless :meth:`covers` holds for ``[lower, upper]``."""
+        if not self.covers(lower, upper):
+            raise ValueError(
+                f"table {self.name!r} covers {what} in {self.domain}, not the envelope "
+                f"[{lower!r}, {upper!r}]"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class Table2D:
+    """A function ``z(x, y)`` tabulated on a grid ``x_i`` by ``y_j``, as a bicubic B-spline.
+
+    Parameters
+    ----------
+    name : str
+        Name used in error messages and for the CasADi function.
+    x_breakpoints : array_like, shape (nx,)
+        Strictly increasing, finite, ``nx >= 4``.
+    y_breakpoints : array_like, shape (ny,)
+        Strictly increasing, finite, ``ny >= 4``.
+    values : array_like, shape (nx, ny)
+        Finite values ``values[i, j] = z(x_i, y_j)``.
+    """
+
+    name: str
+    x_breakpoints: np.ndarray
+    y_breakpoints: np.ndarray
+    values: np.ndarray
+    _spline: ca.Function = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        x_points = _breakpoints(self.name, "x", self.x_breakpoints)
+        y_points = _breakpoints(self.name, "y", self.y_breakpoints)
+        values = _values(self.name, self.values, (x_points.size, y_points.size))
+        object.__setattr__(self, "x_breakpoints", x_points)
+        object.__setattr__(self, "y_breakpoints", y_points)
+        object.__setattr__(self, "values", values)
+        # CasADi takes grid values in column-major order: the first axis varies fastest.
+        spline = ca.interpolant(self.name, "bspline", [x_points, y_points], values.ravel(order="F"))
+        object.__setattr__(self, "_spline", spline)
+
+    def __call__(self, x: Any, y: Any) -> Any:
+        """Interpolated value at ``(x, y)``, each clamped to the table's range."""
+        point = ca.vertcat(_clamp(x, self.x_breakpoints), _clamp(y, self.y_breakpoints))
+        return _result(self._spline(point))
+
+    @property
+    def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``((x_0, x_last), (y_0, y_last))``, the rectangle the table covers."""
+        x, y = self.x_breakpoints, self.y_breakpoints
+        return (float(x[0]), float(x[-1])), (float(y[0]), float(y[-1]))
+
+    def covers(self, x_range: tuple[float, float], y_range: tuple[float, float]) -> bool:
+        """Whether the rectangle ``x_range`` by ``y_range`` lies inside the table."""
+        return _inside(self.x_breakpoints, *x_range) and _inside(self.y_breakpoints, *y_range)
+
+    def check_covers(
+        self,
+        x_range: tuple[float, float],
+        y_range: tuple[float, float],
+        what: tuple[str, str] = ("x", "y"),
+    ) -> None:
+        """Raise ``ValueError`` unless :meth:`covers` holds for the rectangle."""
+        for axis, points, (lower, upper) in zip(
+            what, (self.x_breakpoints, self.y_breakpoints), (x_range, y_range), strict=True
+        ):
+            if not _inside(points, lower, upper):
+                raise ValueError(
+                    f"table {self.name!r} covers {axis} in ({points[0]!r}, {points[-1]!r}), "
+                    f"not the envelope [{lower!r}, {upper!r}]"
+                )
