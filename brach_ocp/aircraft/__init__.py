@@ -8,7 +8,7 @@
 * :mod:`~brach_ocp.aircraft.bryson` -- data of Bryson's supersonic minimum time to climb.
 """
 
-from brach_ocp.aircraft.aerodynamics import AeroForces, ParabolicPolar, dynamic_pressure
+from brach_ocp.aircraft.aerodynamics import AeroForces, ParabolicPolar
 from brach_ocp.aircraft.atmosphere import (
     AtmosphereState,
     ConstantAtmosphere,
@@ -20,6 +20,7 @@ from brach_ocp.aircraft.dynamics import (
     FlightCondition,
     FlightEnvelope,
     aircraft_rates,
+    dynamic_pressure,
     flight_condition,
     load_factor,
     mach_number,

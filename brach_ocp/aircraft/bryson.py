@@ -119,13 +119,21 @@ class ClimbConditions:
                 raise ValueError(f"ClimbConditions.{name} = {value!r}: must be finite and > 0")
 
 
-def aerodynamics() -> ParabolicPolar:
-    """Bryson's polar: ``C_Lalpha(M)``, ``C_D0(M)``, ``eta(M)`` tables and ``S``."""
+def aerodynamics(method: str = "bspline") -> ParabolicPolar:
+    """Bryson's polar: ``C_Lalpha(M)``, ``C_D0(M)``, ``eta(M)`` tables and ``S``.
+
+    Parameters
+    ----------
+    method : {"bspline", "pchip"}
+        Interpolation of the Mach tables.  ``"bspline"`` (default) is the not-a-knot cubic of
+        GPOPS-II's ``interp1(..., 'spline')``, which rings below Mach 0.8; ``"pchip"`` follows
+        the data without overshoot (as ceacoest does).
+    """
     return ParabolicPolar(
         reference_area=REFERENCE_AREA,
-        lift_slope=Table1D("bryson_CLalpha", AERO_MACH, LIFT_SLOPE),
-        zero_lift_drag=Table1D("bryson_CD0", AERO_MACH, ZERO_LIFT_DRAG),
-        induced=Table1D("bryson_eta", AERO_MACH, ETA),
+        lift_slope=Table1D("bryson_CLalpha", AERO_MACH, LIFT_SLOPE, method),
+        zero_lift_drag=Table1D("bryson_CD0", AERO_MACH, ZERO_LIFT_DRAG, method),
+        induced=Table1D("bryson_eta", AERO_MACH, ETA, method),
         induced_form="eta",
         alpha_bounds=ALPHA_BOUNDS,
     )
@@ -148,7 +156,7 @@ def propulsion() -> Propulsion:
     )
 
 
-def aircraft(atmosphere: Atmosphere | None = None) -> AircraftSpec:
+def aircraft(atmosphere: Atmosphere | None = None, method: str = "bspline") -> AircraftSpec:
     """The interceptor as an :class:`AircraftSpec`, checked against :data:`ENVELOPE`.
 
     Parameters
@@ -156,10 +164,12 @@ def aircraft(atmosphere: Atmosphere | None = None) -> AircraftSpec:
     atmosphere : Atmosphere, optional
         Default: the 1976 standard atmosphere at geometric height (Bryson used the 1962
         standard, identical below 51 km).
+    method : {"bspline", "pchip"}
+        Interpolation of the aerodynamic Mach tables, see :func:`aerodynamics`.
     """
     return AircraftSpec(
         atmosphere=atmosphere or StandardAtmosphere1976(geometric=True),
-        aero=aerodynamics(),
+        aero=aerodynamics(method),
         propulsion=propulsion(),
         envelope=ENVELOPE,
     )

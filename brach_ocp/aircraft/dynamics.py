@@ -32,6 +32,7 @@ from typing import Any
 
 import casadi as ca
 
+from brach_ocp.aircraft import aerodynamics
 from brach_ocp.aircraft.aerodynamics import AeroForces, ParabolicPolar
 from brach_ocp.aircraft.atmosphere import STANDARD_GRAVITY, Atmosphere, AtmosphereState
 from brach_ocp.aircraft.propulsion import Propulsion
@@ -221,6 +222,7 @@ def aircraft_rates(
     ValueError
         On missing or unknown names, or a fuel model without a mass state.
     """
+    _check_keys(states, controls)
     if spec.propulsion.fuel is not None and "m" not in states:
         raise ValueError("propulsion has a fuel model, so the states need a mass 'm'")
     cond = flight_condition(states, controls, spec)
@@ -239,7 +241,7 @@ def aircraft_rates(
 
 def dynamic_pressure(states: Mapping[str, Any], spec: AircraftSpec) -> Any:
     """``q = rho(h) v^2 / 2`` (Pa), e.g. for a structural path constraint ``q <= q_max``."""
-    return 0.5 * spec.atmosphere.state(states["h"]).density * states["v"] ** 2
+    return aerodynamics.dynamic_pressure(spec.atmosphere.state(states["h"]).density, states["v"])
 
 
 def load_factor(states: Mapping[str, Any], controls: Mapping[str, Any], spec: AircraftSpec) -> Any:

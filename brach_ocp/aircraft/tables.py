@@ -5,6 +5,15 @@ construction and evaluates as a cubic B-spline interpolant (``ca.interpolant(...
 not-a-knot conditions), which passes through every table value and has continuous first and
 second derivatives, so Ipopt and an indirect method get exact derivatives of any order.
 
+A not-a-knot cubic rings where the data have a step: Bryson's ``C_D0(M)``, constant 0.013 up
+to Mach 0.8 and 0.031 at Mach 1, interpolates to values between 0.0107 and 0.0153 below Mach
+0.8 (MATLAB's ``interp1(..., 'spline')``, used by GPOPS-II, is the same interpolant).  A 1-D
+table therefore also offers ``method="pchip"``: the shape-preserving piecewise cubic Hermite
+interpolant of Fritsch & Carlson (SIAM J. Numer. Anal. 17(2), 1980), with the slopes of
+SciPy's ``PchipInterpolator``, written as a cubic B-spline with double interior knots.  It
+passes through the points, never overshoots them and has a continuous first derivative; its
+second derivative jumps at the breakpoints.
+
 Outside its breakpoints a CasADi B-spline drops to zero.  To keep values and derivatives
 meaningful there, the arguments are clamped to the table's range before the spline is evaluated:
 constant extrapolation, continuous values, zero derivative outside.  A flight envelope that
@@ -22,6 +31,8 @@ import numpy as np
 
 #: Cubic B-splines with not-a-knot ends need at least four breakpoints per axis.
 MIN_BREAKPOINTS = 4
+#: Interpolation methods of a 1-D table.
+METHODS = ("bspline", "pchip")
 
 
 def _breakpoints(table: str, axis: str, values: Any) -> np.ndarray:
@@ -34,14 +45,14 @@ def _breakpoints(table: str, axis: str, values: Any) -> np.ndarray:
         )
     if not np.all(np.isfinite(points)):
         index = int(np.flatnonzero(~np.isfinite(points))[0])
-        raise ValueError(f"table {table!r}: {axis} breakpoint {index} is {points[index]!r}")
+        raise ValueError(f"table {table!r}: {axis} breakpoint {index} is {float(points[index])!r}")
     steps = np.diff(points)
     if np.any(steps <= 0):
         index = int(np.flatnonzero(steps <= 0)[0]) + 1
         raise ValueError(
             f"table {table!r}: {axis} breakpoints must be strictly increasing; breakpoint "
-            f"{index} ({points[index]!r}) does not exceed breakpoint {index - 1} "
-            f"({points[index - 1]!r})"
+            f"{index} ({float(points[index])!r}) does not exceed breakpoint {index - 1} "
+            f"({float(points[index - 1])!r})"
         )
     return points
 
@@ -55,8 +66,48 @@ def _values(table: str, values: Any, shape: tuple[int, ...]) -> np.ndarray:
         )
     if not np.all(np.isfinite(array)):
         index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
-        raise ValueError(f"table {table!r}: value at index {index} is {array[index]!r}")
+        raise ValueError(f"table {table!r}: value at index {index} is {float(array[index])!r}")
     return array
+
+
+def _pchip_end_slope(h0: float, h1: float, d0: float, d1: float) -> float:
+    """One-sided three-point end slope, limited to keep the end interval monotone."""
+    slope = ((2 * h0 + h1) * d0 - h0 * d1) / (h0 + h1)
+    if np.sign(slope) != np.sign(d0):
+        return 0.0
+    if np.sign(d0) != np.sign(d1) and abs(slope) > 3 * abs(d0):
+        return 3 * d0
+    return slope
+
+
+def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Fritsch-Carlson slopes: weighted harmonic means of the neighbouring secants, or 0."""
+    h, secant = np.diff(x), np.diff(y) / np.diff(x)
+    slopes = np.zeros_like(y)
+    for k in range(1, x.size - 1):
+        if secant[k - 1] * secant[k] > 0:
+            w1, w2 = 2 * h[k] + h[k - 1], h[k] + 2 * h[k - 1]
+            slopes[k] = (w1 + w2) / (w1 / secant[k - 1] + w2 / secant[k])
+    slopes[0] = _pchip_end_slope(h[0], h[1], secant[0], secant[1])
+    slopes[-1] = _pchip_end_slope(h[-1], h[-2], secant[-1], secant[-2])
+    return slopes
+
+
+def _pchip(name: str, x: np.ndarray, y: np.ndarray) -> ca.Function:
+    """Piecewise cubic Hermite interpolant as a B-spline with double interior knots.
+
+    On ``[x_k, x_k+1]`` the Bezier points are ``y_k, y_k + h m_k / 3, y_k+1 - h m_k+1 / 3,
+    y_k+1``; with double knots the B-spline control points are these without the shared
+    ``y_k`` of interior breakpoints, which the common slope ``m_k`` makes redundant.
+    """
+    h, slopes = np.diff(x), _pchip_slopes(x, y)
+    inner = np.column_stack([y[:-1] + h * slopes[:-1] / 3, y[1:] - h * slopes[1:] / 3])
+    controls = np.concatenate([[y[0]], inner.ravel(), [y[-1]]])
+    knots = np.concatenate([[x[0]] * 4, np.repeat(x[1:-1], 2), [x[-1]] * 4])
+    spline = ca.Function.bspline(f"{name}_bspline", [knots.tolist()], controls.tolist(), [3])
+    # A call node, so that SX expressions can embed the MX-only B-spline evaluation.
+    argument = ca.MX.sym("x")
+    return ca.Function(name, [argument], [spline(argument)], {"never_inline": True})
 
 
 def _inside(points: np.ndarray, lower: float, upper: float) -> bool:
@@ -76,7 +127,7 @@ def _clamp(x: Any, points: np.ndarray) -> Any:
 
 @dataclass(frozen=True, eq=False)
 class Table1D:
-    """A function ``y(x)`` tabulated at breakpoints ``x_k``, interpolated by a cubic B-spline.
+    """A function ``y(x)`` tabulated at breakpoints ``x_k``, interpolated by a cubic spline.
 
     Parameters
     ----------
@@ -86,19 +137,27 @@ class Table1D:
         Strictly increasing, finite, ``n >= 4``.
     values : array_like, shape (n,)
         Finite values ``y_k = y(x_k)``.
+    method : {"bspline", "pchip"}
+        Not-a-knot cubic B-spline (C2, may overshoot) or shape-preserving cubic Hermite (C1).
     """
 
     name: str
     breakpoints: np.ndarray
     values: np.ndarray
+    method: str = "bspline"
     _spline: ca.Function = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"table {self.name!r}: method {self.method!r} is not one of {METHODS}")
         points = _breakpoints(self.name, "x", self.breakpoints)
         values = _values(self.name, self.values, points.shape)
         object.__setattr__(self, "breakpoints", points)
         object.__setattr__(self, "values", values)
-        spline = ca.interpolant(self.name, "bspline", [points], values)
+        if self.method == "pchip":
+            spline = _pchip(self.name, points, values)
+        else:
+            spline = ca.interpolant(self.name, "bspline", [points], values)
         object.__setattr__(self, "_spline", spline)
 
     def __call__(self, x: Any) -> Any:
@@ -182,7 +241,8 @@ class Table2D:
             what, (self.x_breakpoints, self.y_breakpoints), (x_range, y_range), strict=True
         ):
             if not _inside(points, lower, upper):
+                covered = (float(points[0]), float(points[-1]))
                 raise ValueError(
-                    f"table {self.name!r} covers {axis} in ({points[0]!r}, {points[-1]!r}), "
+                    f"table {self.name!r} covers {axis} in {covered}, "
                     f"not the envelope [{lower!r}, {upper!r}]"
                 )
