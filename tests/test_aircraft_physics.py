@@ -344,8 +344,10 @@ def test_thrust_models():
     assert NoThrust().thrust(100.0, 0.0, 0.3) == 0.0
     with pytest.raises(ValueError, match=r"ConstantThrust\.value = -1\.0"):
         ConstantThrust(-1.0)
-    with pytest.raises(ValueError, match=r"must map \(v, h\) to one output, has 1 inputs"):
-        ThrustFunction(ca.Function("T1", [v], [v])).thrust(1.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match=r"function: ca.Function 'T1' must map \(v, h\)"):
+        ThrustFunction(ca.Function("T1", [v], [v]))
+    with pytest.raises(ValueError, match=r"ThrustFunction\.function = 3\.0: must be callable"):
+        ThrustFunction(3.0)
 
 
 def test_fuel_flow_models():
@@ -527,3 +529,28 @@ def test_bryson_data_in_si_units():
     assert final_mach == pytest.approx(1.0, abs=1e-3)
     assert bryson.THRUST_FROM_PAPER.sum() == 77
     assert not bryson.THRUST_FROM_PAPER[0, 1] and bryson.THRUST_FROM_PAPER[0, 0]
+
+
+#: The published thrust cells (thousands of lbf) per Mach row, as YAPSS transcribes the paper
+#: independently of the filled PSOPT table in ``bryson``.
+PUBLISHED_THRUST = (
+    (24.2,),
+    (28.0, 24.6, 21.1, 18.1, 15.2, 12.8, 10.7),
+    (28.3, 25.2, 21.9, 18.7, 15.9, 13.4, 11.2, 7.3, 4.4),
+    (30.8, 27.2, 23.8, 20.5, 17.3, 14.7, 12.3, 8.1, 4.9),
+    (34.5, 30.3, 26.6, 23.2, 19.8, 16.8, 14.1, 9.4, 5.6, 1.1),
+    (37.9, 34.3, 30.4, 26.8, 23.3, 19.8, 16.8, 11.2, 6.8, 1.4),
+    (36.1, 38.0, 34.9, 31.3, 27.3, 23.6, 20.1, 13.4, 8.3, 1.7),
+    (36.6, 38.5, 36.1, 31.6, 28.1, 24.2, 16.2, 10.0, 2.2),
+    (38.7, 35.7, 32.0, 28.1, 19.3, 11.9, 2.9),
+    (34.6, 31.1, 21.7, 13.3, 3.1),
+)
+
+
+def test_bryson_tables_agree_with_a_second_transcription():
+    table = np.asarray(bryson.THRUST_KLBF)
+    for row, mask, published in zip(table, bryson.THRUST_FROM_PAPER, PUBLISHED_THRUST, strict=True):
+        assert tuple(row[mask]) == published
+    # ceacoest's form: C_D0 in thousandths, eta in hundredths.
+    assert np.allclose(bryson.ZERO_LIFT_DRAG, np.array([13, 13, 13, 14, 31, 41, 39, 36, 35]) / 1e3)
+    assert np.allclose(bryson.ETA, np.array([54, 54, 54, 75, 79, 78, 89, 93, 93]) / 1e2)

@@ -37,16 +37,15 @@ def _require_positive(owner: str, field: str, value: float) -> None:
         raise ValueError(f"{owner}.{field} = {value!r}: must be a finite number > 0")
 
 
-def _call(function: Callable[..., Any] | ca.Function, v: Any, h: Any) -> Any:
-    """``function(v, h)`` for a Python callable or a two-input ``ca.Function``."""
-    if isinstance(function, ca.Function):
-        if function.n_in() != 2 or function.n_out() != 1:
-            raise ValueError(
-                f"ca.Function {function.name()!r} must map (v, h) to one output, has "
-                f"{function.n_in()} inputs and {function.n_out()} outputs"
-            )
-        return function(v, h)
-    return function(v, h)
+def _check_function(owner: str, field_name: str, function: Any) -> None:
+    """Raise ``ValueError`` unless ``function`` can be called as ``function(v, h)``."""
+    if not callable(function):
+        raise ValueError(f"{owner}.{field_name} = {function!r}: must be callable as f(v, h)")
+    if isinstance(function, ca.Function) and (function.n_in() != 2 or function.n_out() != 1):
+        raise ValueError(
+            f"{owner}.{field_name}: ca.Function {function.name()!r} must map (v, h) to one "
+            f"output, has {function.n_in()} inputs and {function.n_out()} outputs"
+        )
 
 
 @dataclass(frozen=True)
@@ -86,12 +85,11 @@ class ThrustFunction:
     function: Callable[..., Any] | ca.Function
 
     def __post_init__(self) -> None:
-        if not callable(self.function):
-            raise ValueError(f"ThrustFunction.function = {self.function!r}: must be callable")
+        _check_function("ThrustFunction", "function", self.function)
 
     def thrust(self, v: Any, h: Any, mach: Any) -> Any:
         """``T = f(v, h)``."""
-        return _call(self.function, v, h)
+        return self.function(v, h)
 
     def check_envelope(self, mach: tuple[float, float], height: tuple[float, float]) -> None:
         """The user function's domain is the user's responsibility."""
@@ -162,13 +160,13 @@ class FuelFlow:
 
     def __post_init__(self) -> None:
         if callable(self.rate):
-            return
-        if not (math.isfinite(self.rate) and self.rate >= 0):
+            _check_function("FuelFlow", "rate", self.rate)
+        elif not (math.isfinite(self.rate) and self.rate >= 0):
             raise ValueError(f"FuelFlow.rate = {self.rate!r}: must be finite and >= 0 kg/s")
 
     def mass_rate(self, thrust: Any, v: Any, h: Any) -> Any:
         """``dm/dt = -mdot_f(v, h)`` (kg/s)."""
-        rate = _call(self.rate, v, h) if callable(self.rate) else self.rate + 0 * v
+        rate = self.rate(v, h) if callable(self.rate) else self.rate + 0 * v
         return -rate
 
 
