@@ -254,6 +254,15 @@ def test_pchip_table_matches_the_hermite_cubic_and_does_not_overshoot():
     assert _derivative_jumps(drag, 1) < 1e-5
 
 
+def test_table_derivative_at_its_ends_is_the_inside_derivative():
+    table = bryson.thrust_table()
+    m, h = ca.SX.sym("m"), ca.SX.sym("h")
+    slope = ca.Function("s", [m, h], [ca.jacobian(table(m, h), h)])
+    at_end, inside = float(slope(0.38, 0.0)), float(slope(0.38, 1e-6))
+    assert at_end == pytest.approx(inside, rel=1e-6)
+    assert at_end < 0
+
+
 def test_table_holds_its_end_values_outside_its_range():
     table = Table1D("cube", [0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 8.0, 27.0])
     assert table(5.0) == pytest.approx(27.0, rel=EXACT)

@@ -25,7 +25,8 @@ layer (and evaluates every layer's formula at every height, where a gradient lay
 negative temperature), each layer contributes with its height clamped to the layer,
 ``clamp(H, H_i, H_{i+1})``.  The values are exactly the standard's and continuous; the first
 derivatives jump at the layer boundaries (``dT/dH`` from -6.5 to 0 K/km at 11 km, and so the
-slopes of ``rho``, ``p`` and ``a``).  With ``blend_width = w > 0`` the clamps are replaced by
+slopes of ``rho``, ``p`` and ``a``), and exactly at a boundary CasADi returns the mean of the
+two one-sided derivatives.  With ``blend_width = w > 0`` the clamps are replaced by
 softplus-smoothed clamps, making every output infinitely differentiable at the price of a
 deviation of order ``L w`` from the standard within a few ``w`` of a boundary (about 0.45 K at
 11 km for ``w = 100 m``); far from the boundaries the deviation decays like ``exp(-d / w)``.

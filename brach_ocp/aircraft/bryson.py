@@ -125,9 +125,9 @@ def aerodynamics(method: str = "bspline") -> ParabolicPolar:
     Parameters
     ----------
     method : {"bspline", "pchip"}
-        Interpolation of the Mach tables.  ``"bspline"`` (default) is the not-a-knot cubic of
-        GPOPS-II's ``interp1(..., 'spline')``, which rings below Mach 0.8; ``"pchip"`` follows
-        the data without overshoot (as ceacoest does).
+        Interpolation of the Mach tables.  ``"bspline"`` (default) is the not-a-knot cubic
+        spline (MATLAB's ``interp1(..., 'spline')``), which rings below Mach 0.8; ``"pchip"``
+        follows the data without overshoot (as the ceacoest example does).
     """
     return ParabolicPolar(
         reference_area=REFERENCE_AREA,

@@ -7,7 +7,7 @@ second derivatives, so Ipopt and an indirect method get exact derivatives of any
 
 A not-a-knot cubic rings where the data have a step: Bryson's ``C_D0(M)``, constant 0.013 up
 to Mach 0.8 and 0.031 at Mach 1, interpolates to values between 0.0107 and 0.0153 below Mach
-0.8 (MATLAB's ``interp1(..., 'spline')``, used by GPOPS-II, is the same interpolant).  A 1-D
+0.8 (MATLAB's ``interp1(..., 'spline')`` is the same interpolant).  A 1-D
 table therefore also offers ``method="pchip"``: the shape-preserving piecewise cubic Hermite
 interpolant of Fritsch & Carlson (SIAM J. Numer. Anal. 17(2), 1980), with the slopes of
 SciPy's ``PchipInterpolator``, written as a cubic B-spline with double interior knots.  It
@@ -121,8 +121,13 @@ def _result(value: Any) -> Any:
 
 
 def _clamp(x: Any, points: np.ndarray) -> Any:
-    """``x`` clamped to ``[points[0], points[-1]]``."""
-    return ca.fmin(ca.fmax(x, float(points[0])), float(points[-1]))
+    """``x`` clamped to ``[points[0], points[-1]]``, with the inside derivative at the ends.
+
+    (``fmax`` / ``fmin`` would give half the derivative where ``x`` equals an end, as it does
+    at Bryson's initial height ``h = 0``.)
+    """
+    lower, upper = float(points[0]), float(points[-1])
+    return ca.if_else(x < lower, lower, ca.if_else(x > upper, upper, x))
 
 
 @dataclass(frozen=True, eq=False)
