@@ -416,6 +416,23 @@ def test_energy_height_changes_with_the_excess_power():
         assert abs(work - power) <= EXACT * scale
 
 
+@pytest.mark.parametrize("method", ["bspline", "pchip"])
+def test_rates_build_from_sx_and_mx_alike_with_finite_hessians(method):
+    spec = bryson.aircraft(method=method)
+    point = _random_points(1, seed=3)[0]
+    values = []
+    for kind in (ca.SX, ca.MX):
+        z = kind.sym("z", 6)
+        states = {name: z[i] for i, name in enumerate(STATE_NAMES)}
+        rates = aircraft_rates(states, {"alpha": z[5]}, spec)
+        rhs = ca.vertcat(*rates.values())
+        hessian = ca.hessian(ca.sum1(rhs), z)[0]
+        rhs_value, hessian_value = ca.Function("f", [z], [rhs, hessian])(point)
+        assert np.all(np.isfinite(np.array(hessian_value)))
+        values.append(np.array(rhs_value).ravel())
+    np.testing.assert_allclose(values[0], values[1], rtol=EXACT)
+
+
 def test_rates_at_the_bryson_start():
     spec = bryson.aircraft()
     start = bryson.ClimbConditions()
