@@ -2,31 +2,37 @@
 
 Source: A. E. Bryson Jr., M. N. Desai and W. C. Hoffman, "Energy-state approximation in
 performance optimization of supersonic aircraft", *J. Aircraft* 6(6):481-488, 1969,
-doi:10.2514/3.44093.  The numbers below were taken from public implementations of that problem,
-which agree on every value the paper gives:
+doi:10.2514/3.44093; also J. T. Betts, *Practical Methods for Optimal Control Using Nonlinear
+Programming*, SIAM, 2001, whose boundary conditions and bounds the GPOPS example copies.  The
+numbers below were taken from public implementations of the problem, which agree with one
+another on every thrust value the paper gives and on all of the aerodynamic data:
 
 * the PSOPT example ``climb.cxx`` (V. M. Becerra, after the GPOPS manual) -- Mach breakpoints,
-  ``C_Lalpha``, ``C_D0``, ``eta``, the full 10 x 10 thrust table, ``S``, ``Isp``, weight and the
-  boundary conditions;
+  ``C_Lalpha``, ``C_D0``, ``eta``, the full 10 x 10 thrust table in lbf, ``S = 530 ft^2``,
+  ``Isp = 1600 s``, the 42 000 lb weight and the boundary conditions in ft and ft/s;
+* the GPOPS (SI) example ``brysonMinimumClimbMain.m`` -- the same data in SI units
+  (``S = 49.2386 m^2``, final height 19994.88 m, speeds 129.314 and 295.092 m/s, mass
+  19050.864 kg); its thrust table is "extended via linear extrapolation" and differs from
+  PSOPT's only in three cells the paper leaves empty (Mach 1.4, 1.6, 1.8 at sea level);
 * the YAPSS (S. R. Hall) minimum-time-to-climb example -- the same aerodynamic data, and the
   thrust table with the cells the paper leaves empty marked (:data:`THRUST_FROM_PAPER`);
 * the ceacoest minimum-time-to-climb example -- the same aerodynamic tables and the same
-  published thrust cells (its fill of the empty cells differs, which is why those are flagged);
-* dymos (OpenMDAO) ``examples/min_time_climb`` -- the SI form of the problem (flat Earth,
-  ``S = 49.2386 m^2``, ``Isp = 1600 s``, final ``h = 20 km``, ``M = 1``), used here only as the
-  reference result (about 321 s); its aerodynamics are tanh fits, not these tables.
+  published thrust cells, with yet another fill of the empty ones;
+* dymos (OpenMDAO) ``examples/min_time_climb`` -- a flat-Earth SI variant (final ``h = 20 km``,
+  ``M = 1``, ``alpha`` within 8 deg) whose published result is about 321 s; its aerodynamics are
+  tanh fits and its thrust a smoothed table, so it serves only as a reference result.
 
 Units: the sources are in U.S. customary units and are converted exactly here with
 ``1 ft = 0.3048 m``, ``1 lbf = 4.4482216152605 N``, ``1 lb = 0.45359237 kg``.  Thrust is tabulated
 in thousands of lbf against Mach number and altitude in thousands of ft; the table below is in N
 against Mach number and m.  The 42 000 lb weight at standard gravity is a mass of 42 000 lb =
-19050.8795 kg (dymos' 19050.864 kg comes from rounding 1 lb to 0.453592 kg).
+19050.8795 kg; the SI examples' 19050.864 kg rounds 1 lb to 0.453592 kg (8e-7 relative).
 
 The paper's induced drag is ``eta C_Lalpha alpha^2`` (``K = eta / C_Lalpha``), see
 :class:`~brach_ocp.aircraft.aerodynamics.ParabolicPolar` with ``induced_form = "eta"``.
-Thrust cells marked ``False`` in :data:`THRUST_FROM_PAPER` (high Mach near the ground, zero
-Mach aloft) are outside the aircraft's flight envelope; their values are the GPOPS/PSOPT fill
-and only keep the spline well behaved.
+Thrust cells marked ``False`` in :data:`THRUST_FROM_PAPER` (high Mach near the ground, low
+Mach aloft) lie away from the climb path; their values are PSOPT's fill and only keep the
+spline well behaved.
 """
 
 from __future__ import annotations
