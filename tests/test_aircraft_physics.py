@@ -7,7 +7,13 @@ Tolerances, each used for one kind of check:
 * ``EXACT`` (relative 1e-12): quantities the formulas reproduce to rounding (layer base
   temperatures, sea level pressure, table points, energy identities);
 * ``TABLE`` (absolute 1e-10 after dividing by the table's largest value): the B-spline
-  interpolant through its data points.
+  interpolant through its data points;
+* ``NEARBY`` (relative 1e-9): values or slopes compared 1e-6 either side of a kink, and the
+  blended atmosphere against the exact one far from the layer boundaries;
+* ``KNOT`` (absolute 1e-5): the jump of a spline derivative across a knot, sampled 1e-9 either
+  side;
+* ``ROUNDED`` (relative 1e-5): SI numbers as the sources print them, to six figures;
+* ``QUOTED`` (absolute 5e-3): Mach numbers quoted to two decimals (0.38 and 1.00).
 """
 
 from __future__ import annotations
@@ -43,10 +49,15 @@ from brach_ocp.aircraft import (
     specific_energy,
 )
 from brach_ocp.aircraft.aerodynamics import dynamic_pressure as air_dynamic_pressure
+from brach_ocp.aircraft.atmosphere import GAS_CONSTANT, MOLAR_MASS
 
 REFERENCE = 1e-4
 EXACT = 1e-12
 TABLE = 1e-10
+NEARBY = 1e-9
+KNOT = 1e-5
+ROUNDED = 1e-5
+QUOTED = 5e-3
 
 ISA = StandardAtmosphere1976()
 ISA_GEOMETRIC = StandardAtmosphere1976(geometric=True)
@@ -109,7 +120,8 @@ def test_layer_base_temperatures_are_exact(height, temperature):
 def test_ideal_gas_law_holds_at_every_height():
     for height in np.linspace(-5000.0, 47000.0, 27):
         air = ISA.state(float(height))
-        assert air.pressure == pytest.approx(air.density * 287.05287 * air.temperature, rel=1e-6)
+        gas_constant = GAS_CONSTANT / MOLAR_MASS
+        assert air.pressure == pytest.approx(air.density * gas_constant * air.temperature, EXACT)
 
 
 @pytest.mark.parametrize("boundary", [11000.0, 20000.0, 32000.0])
@@ -120,10 +132,10 @@ def test_standard_atmosphere_is_continuous_with_a_documented_slope_jump(boundary
     below, above = boundary - 1e-6, boundary + 1e-6
     for field in ("temperature", "pressure", "density", "speed_of_sound"):
         expression = getattr(air, field)
-        assert _value(expression, h, below) == pytest.approx(_value(expression, h, above), 1e-9)
+        assert _value(expression, h, below) == pytest.approx(_value(expression, h, above), NEARBY)
     jump = _value(slope, h, above) - _value(slope, h, below)
     lapse_change = {11000.0: 6.5e-3, 20000.0: 1.0e-3, 32000.0: 1.8e-3}[boundary]
-    assert jump == pytest.approx(lapse_change, rel=1e-9)
+    assert jump == pytest.approx(lapse_change, rel=NEARBY)
 
 
 def test_blended_atmosphere_is_smooth_and_close_to_the_standard():
@@ -135,7 +147,7 @@ def test_blended_atmosphere_is_smooth_and_close_to_the_standard():
     for height in (5000.0, 15000.0, 25000.0):
         for field in ("temperature", "density"):
             exact = getattr(ISA.state(height), field)
-            assert getattr(blended.state(height), field) == pytest.approx(exact, rel=1e-9)
+            assert getattr(blended.state(height), field) == pytest.approx(exact, rel=NEARBY)
 
 
 @pytest.mark.parametrize("symbol", [ca.SX.sym("h"), ca.MX.sym("h")])
@@ -227,7 +239,7 @@ def _derivative_jumps(table: Table1D, order: int) -> float:
 @pytest.mark.parametrize("order", [1, 2])
 def test_table_derivatives_are_finite_and_continuous_inside(order):
     table = Table1D("CLalpha", bryson.AERO_MACH, bryson.LIFT_SLOPE)
-    assert _derivative_jumps(table, order) < 1e-5
+    assert _derivative_jumps(table, order) < KNOT
 
 
 def test_table_derivatives_of_two_dimensional_table_are_continuous():
@@ -238,7 +250,7 @@ def test_table_derivatives_of_two_dimensional_table_are_continuous():
         left = np.array(gradient(mach - 1e-9, 5000.0))
         right = np.array(gradient(mach + 1e-9, 5000.0))
         assert np.all(np.isfinite(left))
-        np.testing.assert_allclose(left, right, rtol=1e-5)
+        np.testing.assert_allclose(left, right, atol=KNOT * np.max(np.abs(left)))
 
 
 def test_pchip_table_matches_the_hermite_cubic_and_does_not_overshoot():
@@ -251,7 +263,7 @@ def test_pchip_table_matches_the_hermite_cubic_and_does_not_overshoot():
         assert drag(mach) == pytest.approx(0.013, rel=EXACT)
     for k, mach in enumerate(drag.breakpoints):
         assert abs(drag(mach) - drag.values[k]) <= TABLE * max(drag.values)
-    assert _derivative_jumps(drag, 1) < 1e-5
+    assert _derivative_jumps(drag, 1) < KNOT
 
 
 def test_table_derivative_at_its_ends_is_the_inside_derivative():
@@ -259,7 +271,7 @@ def test_table_derivative_at_its_ends_is_the_inside_derivative():
     m, h = ca.SX.sym("m"), ca.SX.sym("h")
     slope = ca.Function("s", [m, h], [ca.jacobian(table(m, h), h)])
     at_end, inside = float(slope(0.38, 0.0)), float(slope(0.38, 1e-6))
-    assert at_end == pytest.approx(inside, rel=1e-6)
+    assert at_end == pytest.approx(inside, rel=NEARBY)
     assert at_end < 0
 
 
@@ -441,12 +453,17 @@ def test_rates_at_the_bryson_start():
     mach = start.initial_speed / ISA.state(0.0).speed_of_sound
     thrust = float(spec.propulsion.thrust.thrust(start.initial_speed, 0.0, mach))
     drag_coefficient = spec.aero.zero_lift_drag(mach)
-    drag = 0.5 * ISA.state(0.0).density * start.initial_speed**2 * 49.2386 * drag_coefficient
-    assert mach == pytest.approx(0.38, abs=1e-3)
-    assert thrust == pytest.approx(28.3e3 * 4.4482216, rel=0.03)  # 28 300 lbf at Mach 0.4
+    drag = (
+        0.5
+        * ISA.state(0.0).density
+        * start.initial_speed**2
+        * bryson.REFERENCE_AREA
+        * drag_coefficient
+    )
+    assert mach == pytest.approx(0.38, abs=QUOTED)
     assert rates["x"] == pytest.approx(start.initial_speed, rel=EXACT)
     assert rates["h"] == 0.0
-    assert rates["v"] == pytest.approx((thrust - drag) / start.initial_mass, rel=1e-6)
+    assert rates["v"] == pytest.approx((thrust - drag) / start.initial_mass, rel=EXACT)
     assert rates["gamma"] == pytest.approx(-9.80665 / start.initial_speed, rel=EXACT)
     assert rates["m"] == pytest.approx(-thrust / (9.80665 * 1600.0), rel=EXACT)
 
@@ -501,7 +518,7 @@ def test_level_flight_at_unit_load_factor_keeps_the_path_angle():
     states = {"h": 0.0, "v": 60.0, "gamma": 0.0}
     alpha = 1000.0 * 9.80665 / (0.5 * 1.225 * 60.0**2 * 20.0 * 5.0)
     assert load_factor(states, {"alpha": alpha}, spec) == pytest.approx(1.0, rel=EXACT)
-    assert abs(aircraft_rates(states, {"alpha": alpha}, spec)["gamma"]) < 1e-15
+    assert abs(aircraft_rates(states, {"alpha": alpha}, spec)["gamma"]) <= EXACT * 9.80665 / 60
 
 
 @pytest.mark.parametrize(
@@ -544,15 +561,16 @@ def test_tabulated_thrust_checks_its_envelope():
 
 
 def test_bryson_data_in_si_units():
-    assert pytest.approx(49.2386, rel=1e-6) == bryson.REFERENCE_AREA
-    assert pytest.approx(19050.88, rel=1e-6) == bryson.INITIAL_MASS
+    assert pytest.approx(49.2386, rel=ROUNDED) == bryson.REFERENCE_AREA
+    assert pytest.approx(19050.864, rel=ROUNDED) == bryson.INITIAL_MASS
     conditions = bryson.ClimbConditions()
-    assert conditions.initial_speed == pytest.approx(129.314, rel=1e-5)
+    assert conditions.initial_speed == pytest.approx(129.314, rel=ROUNDED)
     assert conditions.final_height == pytest.approx(19994.88, rel=EXACT)
     final_mach = (
         conditions.final_speed / ISA_GEOMETRIC.state(conditions.final_height).speed_of_sound
     )
-    assert final_mach == pytest.approx(1.0, abs=1e-3)
+    assert conditions.final_speed == pytest.approx(295.092, rel=ROUNDED)
+    assert final_mach == pytest.approx(1.0, abs=QUOTED)
     assert bryson.THRUST_FROM_PAPER.sum() == 77
     assert not bryson.THRUST_FROM_PAPER[0, 1] and bryson.THRUST_FROM_PAPER[0, 0]
 

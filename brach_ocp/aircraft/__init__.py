@@ -10,6 +10,7 @@
 
 from brach_ocp.aircraft.aerodynamics import AeroForces, ParabolicPolar
 from brach_ocp.aircraft.atmosphere import (
+    Atmosphere,
     AtmosphereState,
     ConstantAtmosphere,
     ExponentialAtmosphere,
@@ -40,6 +41,7 @@ from brach_ocp.aircraft.tables import Table1D, Table2D
 __all__ = [
     "AeroForces",
     "AircraftSpec",
+    "Atmosphere",
     "AtmosphereState",
     "ConstantAtmosphere",
     "ConstantThrust",
