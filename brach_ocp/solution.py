@@ -25,6 +25,31 @@ SUMMARY_FIELDS = (
 )
 
 
+@dataclass
+class WarmStart:
+    """The primal-dual point of one solved NLP and the identity of the NLP that made it.
+
+    Attributes
+    ----------
+    key : tuple
+        Identity of the transcription: method, form, the model object and the grid; a start
+        is used only by the transcription with an equal key.
+    w, lam_w, lam_g : ndarray
+        Primal values and the multipliers of the bounds and of the constraints.
+    form : str
+        Name of the form (``"graph"`` or ``"time"``).
+    mesh : ndarray or None
+        Interval widths of a collocation mesh.
+    """
+
+    key: tuple
+    w: np.ndarray
+    lam_w: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    form: str = ""
+    mesh: np.ndarray | None = None
+
+
 class Status(str, Enum):
     """Why a solve ended. Only ``SOLVED`` is a success."""
 
@@ -66,6 +91,9 @@ class Solution:
         method provides it.
     stats : dict
         Solver statistics: ``iterations``, ``wall_time`` (s), solver return status, options.
+    warm_start : WarmStart or None
+        The primal-dual point of the built NLP that produced it, for a warm start of the same
+        transcription (same model object, form and grid).
     extras : dict
         Method-specific diagnostics (residuals, first-integral drift, error estimates).
     """
@@ -83,6 +111,7 @@ class Solution:
     lam: np.ndarray | None = None
     stats: dict[str, Any] = field(default_factory=dict)
     extras: dict[str, Any] = field(default_factory=dict)
+    warm_start: WarmStart | None = None
 
     @property
     def success(self) -> bool:

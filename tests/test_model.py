@@ -13,8 +13,8 @@ from references import (
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.dynamics import euler_lagrange, first_integrals
-from brach_ocp.model.glide import glide_graph_model
 from brach_ocp.model.feasibility import energy_precheck
+from brach_ocp.model.glide import glide_graph_model
 
 ROUND_OFF = 1e-12  # relative agreement of two evaluations of the same formula
 CYCLOID_TIME_TOL = 1e-13  # closed form against model.md's 16 digits
@@ -43,8 +43,8 @@ def test_euler_lagrange_by_ad_matches_system_24(law, c):
     rng = np.random.default_rng(7)
     for z in rng.uniform([2800, -1, 50, -1e-4], [3000, 1, 250, 1e-4], size=(5, 4)):
         r, dr = float(drag(z[2], c)), float(drag.derivative(z[2], c))
-        p = paper_problem(law, c).parameters
-        derived = np.array(euler_lagrange(drag)(z, p)[0]).ravel()
+        problem = paper_problem(law, c)
+        derived = np.array(euler_lagrange(problem.time_model)(z, problem.parameters)[0]).ravel()
         np.testing.assert_allclose(derived, system_24_by_hand(z, r, dr), rtol=ROUND_OFF)
 
 
@@ -56,7 +56,8 @@ def test_derivative_of_user_law_is_automatic():
 def test_graph_ode_is_constraint_12():
     drag = bo.DRAG_LAWS["quadratic"]
     y, v, u, c = 2950.0, 180.0, 0.3, 5e-5
-    rate, running = glide_graph_model(drag).dynamics(0, [y, v], u, paper_problem(drag, c).parameters)
+    parameters = paper_problem(drag, c).parameters
+    rate, running = glide_graph_model(drag).dynamics(0, [y, v], u, parameters)
     dv, dt = float(rate[1]), float(running)
     s = np.hypot(1, u)
     assert v * dv + G * u + c * v**2 * s == pytest.approx(0, abs=ROUND_OFF)
@@ -88,7 +89,7 @@ def test_first_integrals_constant_on_the_cycloid():
     problem = paper_problem()
     sample = solve_cycloid(problem).sample(np.linspace(problem.x0, problem.x1, 50))
     z = np.vstack([sample["y"], sample["slope"], sample["v"], sample["lam"]])
-    values = np.array(first_integrals(bo.DRAG_LAWS["none"]).map(50)(z, problem.parameters))
+    values = np.array(first_integrals(problem.time_model).map(50)(z, problem.parameters))
     spread = np.ptp(values, axis=1) / np.max(np.abs(values), axis=1)
     assert np.all(spread < FIRST_INTEGRAL_TOL)
 

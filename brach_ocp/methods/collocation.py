@@ -30,10 +30,10 @@ from brach_ocp.methods.direct import (
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
-from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.forms import FORMS, PARAMETER_NAMES, Form
+from brach_ocp.model.forms import FORMS, Form
+from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ class CollocationTranscription(DirectTranscription):
         inner = variables.add("inner", form.n_states, n * d)
         controls = variables.add("controls", 1, n * d)
         duration = variables.add("duration", 1, 1)
-        problem_data = ca.SX.sym("p", len(PARAMETER_NAMES))
+        problem_data = form.model.parameters.symbol("p")
         mesh = ca.SX.sym("mesh", 1, n)
         self._mapped_dynamics = form.dynamics().map(n * d)
         rates, running = self._mapped_dynamics(inner, controls, duration, problem_data)
@@ -186,7 +186,7 @@ class CollocationTranscription(DirectTranscription):
 
         They depend on the end points, ``v0`` and ``g`` only, so a sweep in ``c`` packs them once.
         """
-        key = tuple(problem.parameters[: PARAMETER_NAMES.index("c")])
+        key = (problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
         if key not in self._bounds:
             if len(self._bounds) >= _BOUNDS_CACHE:
                 self._bounds.clear()
@@ -209,7 +209,7 @@ class CollocationTranscription(DirectTranscription):
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
         """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid."""
         tau_nodes, tau_inner = self.tau_points(mesh)
-        if coarse is not None and coarse.extras.get("nlp", {}).get("form") == self.form.name:
+        if coarse is not None and coarse.warm_start and coarse.warm_start.form == self.form.name:
             scaled = coarse.extras["scaled"]
 
             def sample(tau):
@@ -249,8 +249,8 @@ class CollocationTranscription(DirectTranscription):
         lower, upper = self.bounds(problem)
         start = self.matching_start(warm)
         if start is not None:
-            duals = (start["lam_w"], start["lam_g"])
-            result = self.run(problem, lower, upper, start["w"], duals, parameters)
+            duals = (start.lam_w, start.lam_g)
+            result = self.run(problem, lower, upper, start.w, duals, parameters)
         else:
             guess = self.initial_guess(problem, mesh, coarse or warm)
             result = self.run(problem, lower, upper, guess, parameters=parameters)
@@ -258,8 +258,8 @@ class CollocationTranscription(DirectTranscription):
 
     @property
     def key(self) -> tuple:
-        """Identity of this transcription (form, law and grid)."""
-        return ("collocation", self.form.name, self.form.law.name, self.grid)
+        """Identity of this transcription (form, model and grid)."""
+        return ("collocation", self.form.name, self.form.time_model, self.grid)
 
     def verify(self, problem: Problem, result, mesh) -> dict:
         """Re-simulate the solved control: error estimate, lowest speed, error per interval.
@@ -305,15 +305,10 @@ class CollocationTranscription(DirectTranscription):
                 "degree": self.grid.degree,
                 "points": self.grid.points,
             },
+            warm_start=WarmStart(
+                self.key, result.w, result.lam_w, result.lam_g, self.form.name, mesh
+            ),
             extras={
-                "nlp": {
-                    "key": self.key,
-                    "form": self.form.name,
-                    "mesh": mesh,
-                    "w": result.w,
-                    "lam_w": result.lam_w,
-                    "lam_g": result.lam_g,
-                },
                 "error_indicator": check["indicator"],
                 "scaled": {
                     "tau": tau,
@@ -391,9 +386,9 @@ class CollocationTranscription(DirectTranscription):
 
 
 @lru_cache(maxsize=64)
-def collocation_transcription(law: DragLaw, grid: Grid) -> CollocationTranscription:
-    """The transcription for ``law`` and ``grid``, built once and reused."""
-    return CollocationTranscription(FORMS[grid.form](law), grid)
+def collocation_transcription(model: OptimalControlModel, grid: Grid) -> CollocationTranscription:
+    """The transcription of ``model`` on ``grid``, built once and reused."""
+    return CollocationTranscription(FORMS[grid.form](model), grid)
 
 
 @register
@@ -416,13 +411,13 @@ class Collocation:
             grid = Grid(
                 form, intervals, options.degree, options.points, options.tol, options.max_iter
             )
-            transcription = collocation_transcription(problem.drag_law, grid)
+            transcription = collocation_transcription(problem.time_model, grid)
             mesh, warm = None, transcription.matching_start(initial_guess)
             if warm is not None:  # a sweep keeps the mesh of its neighbour: a true warm start
-                mesh = warm["mesh"]
+                mesh = warm.mesh
             elif coarse is not None:
                 mesh = refined_mesh(
-                    coarse.extras["nlp"]["mesh"],
+                    coarse.warm_start.mesh,
                     coarse.extras["error_indicator"],
                     intervals,
                     options.degree + 1,

@@ -13,7 +13,7 @@ import numpy as np
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form, preferred_forms
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status
+from brach_ocp.solution import Solution, Status, WarmStart
 
 #: Relative margin within which a bound counts as active.
 ACTIVE_MARGIN = 1e-3
@@ -99,7 +99,7 @@ class DirectTranscription:
             for warm in (False, True)
         }
 
-    def matching_start(self, warm: Solution | None) -> dict | None:
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
         """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
         (``self.key``).
 
@@ -107,8 +107,8 @@ class DirectTranscription:
         """
         candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
         for candidate in candidates:
-            start = candidate.extras.get("nlp") if candidate is not None else None
-            if start is not None and start["key"] == self.key:
+            start = candidate.warm_start if candidate is not None else None
+            if start is not None and start.key == self.key:
                 return start
         return None
 

@@ -50,7 +50,8 @@ from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.dynamics import euler_lagrange, first_integrals
-from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model, glide_references
+from brach_ocp.model.glide import graph_model
+from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -162,9 +163,9 @@ class ShootingSettings:
     max_iter: int
 
 
-def _symbolic_scales(p):
+def _symbolic_scales(model: OptimalControlModel, p):
     """``L``, ``V = sqrt(v0² + g L)`` and ``λ`` scale ``L / V³`` from the parameters ``p``."""
-    refs = glide_references(GLIDE_PARAMETERS.split(p))
+    refs = model.references(model.parameters.split(p))
     length, speed = refs["x"][1], refs["v"][1]
     return length, speed, length / speed**3
 
@@ -176,15 +177,15 @@ def problem_scales(problem: Problem) -> np.ndarray:
 
 
 @lru_cache(maxsize=32)
-def scaled_euler_lagrange(law: DragLaw) -> ca.Function:
+def scaled_euler_lagrange(model: OptimalControlModel) -> ca.Function:
     """System (24) on ``ξ`` and scaled states: ``(Z, p) -> (dZ/dξ, d(t V/L)/dξ)``."""
-    states, p = ca.SX.sym("Z", 4), GLIDE_PARAMETERS.symbol("p")
-    length, speed, lam_scale = _symbolic_scales(p)
+    states, p = ca.SX.sym("Z", 4), model.parameters.symbol("p")
+    length, speed, lam_scale = _symbolic_scales(model, p)
     scale = ca.vertcat(length, 1, speed, lam_scale)
-    z = ca.vertcat(GLIDE_PARAMETERS.split(p)["y0"], 0, 0, 0) + scale * states
-    dz_dx, dt_dx = euler_lagrange(law)(z, p)
+    z = ca.vertcat(model.parameters.split(p)["y0"], 0, 0, 0) + scale * states
+    dz_dx, dt_dx = euler_lagrange(model)(z, p)
     return ca.Function(
-        f"scaled_euler_lagrange_{law.name}",
+        f"scaled_euler_lagrange_{model.name}",
         [states, p],
         [length * dz_dx / scale, speed * dt_dx],
         ["Z", "p"],
@@ -215,12 +216,12 @@ class ShootingSystem:
     states at the inner nodes, ``4 × (segments - 1)``).
     """
 
-    def __init__(self, law: DragLaw, settings: ShootingSettings) -> None:
-        self.law, self.settings = law, settings
+    def __init__(self, model: OptimalControlModel, settings: ShootingSettings) -> None:
+        self.model, self.settings = model, settings
         self._trajectories: dict[int, ca.Function] = {}
         n = settings.segments
-        rhs = scaled_euler_lagrange(law)
-        states, p = ca.SX.sym("Z", 4), GLIDE_PARAMETERS.symbol("p")
+        rhs = scaled_euler_lagrange(model)
+        states, p = ca.SX.sym("Z", 4), model.parameters.symbol("p")
         rate, time_rate = rhs(states, p)
         self.dae = {"x": states, "p": p, "ode": rate / n, "quad": time_rate / n}
         self.step = self._integrator("shooting_step", 1.0)
@@ -229,9 +230,9 @@ class ShootingSystem:
             "start": self.unknowns.add_expression("start", ca.MX.sym("start", 2)),
             "nodes": self.unknowns.add_expression("nodes", ca.MX.sym("nodes", 4, n - 1)),
         }
-        w, p = self.unknowns.vector, GLIDE_PARAMETERS.symbol("p", ca.MX)
+        w, p = self.unknowns.vector, model.parameters.symbol("p", ca.MX)
         self._symbols = (w, p)
-        named = GLIDE_PARAMETERS.split(p)
+        named = model.parameters.split(p)
         length = named["x1"] - named["x0"]
         ends = self.step.map(n)(x0=self._initial_states(p), p=ca.repmat(p, 1, n))["xf"]
         rise = (named["y1"] - named["y0"]) / length
@@ -258,8 +259,8 @@ class ShootingSystem:
     def _initial_states(self, p: ca.MX) -> ca.MX:
         """Scaled states at the start of every segment, ``4 × segments``."""
         start, nodes = self._blocks["start"], self._blocks["nodes"]
-        _, speed, _ = _symbolic_scales(p)
-        v0 = GLIDE_PARAMETERS.split(p)["v0"]
+        _, speed, _ = _symbolic_scales(self.model, p)
+        v0 = self.model.parameters.split(p)["v0"]
         return ca.horzcat(ca.vertcat(0, start[0], v0 / speed, start[1]), nodes)
 
     def _integrator(self, name: str, grid) -> ca.Function:
@@ -344,9 +345,9 @@ class ShootingSystem:
 
 
 @lru_cache(maxsize=32)
-def shooting_system(law: DragLaw, settings: ShootingSettings) -> ShootingSystem:
-    """The shooting system for ``law`` and ``settings``, built once and reused."""
-    return ShootingSystem(law, settings)
+def shooting_system(model: OptimalControlModel, settings: ShootingSettings) -> ShootingSystem:
+    """The shooting system of ``model`` for ``settings``, built once and reused."""
+    return ShootingSystem(model, settings)
 
 
 def accepted_residual(tol: float, integrator_tol: float) -> float:
@@ -407,9 +408,10 @@ def continuation(problem: Problem, settings: ShootingSettings, max_calls: int) -
     """
     law = problem.drag_law
     if scales_with_coefficient(law):
-        system, target, name = shooting_system(law, settings), problem.c, "c"
+        system, target, name = shooting_system(problem.time_model, settings), problem.c, "c"
     else:
-        system = shooting_system(homotopy_law(law, problem.c), settings)
+        homotopy = problem.with_(drag=homotopy_law(law, problem.c)).time_model
+        system = shooting_system(homotopy, settings)
         target, name = 1.0, "sigma"
     history = [(0.0, system.pack(problem, solve_cycloid(problem).sample))]
     accepted, iterations, calls = [], 0, 0
@@ -450,7 +452,7 @@ def continuation(problem: Problem, settings: ShootingSettings, max_calls: int) -
             steps,
         )
     if name == "sigma":  # polish on the problem's own system
-        final = shooting_system(law, settings).newton(root.w, problem.parameters)
+        final = shooting_system(problem.time_model, settings).newton(root.w, problem.parameters)
         return Attempt("", "continuation", final, iterations + final.iterations, steps)
     return Attempt("", "continuation", root, iterations, steps)
 
@@ -555,7 +557,7 @@ class _Context:
     def attempt(self, variant: str, segments: int, kind: StartKind) -> Attempt:
         """Run one (variant, start) pair and build its solution if Newton converged."""
         settings = self.settings(segments)
-        system = shooting_system(self.problem.drag_law, settings)
+        system = shooting_system(self.problem.time_model, settings)
         if kind == "continuation":
             attempt = continuation(self.problem, settings, self.options.continuation_steps)
             attempt.variant = variant
@@ -649,11 +651,11 @@ def first_integral_drift(problem: Problem, z: np.ndarray) -> tuple[dict, dict]:
     Returns the drifts and the values at ``x0``. A first integral that is nearly zero is
     measured against ``_INTEGRAL_FLOOR / V`` instead (both have the units of ``1 / v``).
     """
-    law = problem.drag_law
-    values = np.array(first_integrals(law).map(z.shape[1])(z, problem.parameters))
+    model = problem.time_model
+    values = np.array(first_integrals(model).map(z.shape[1])(z, problem.parameters))
     floor = _INTEGRAL_FLOOR / problem.speed_scale
     drift, integrals = {}, {}
-    has = glide_graph_model(law).first_integrals()
+    has = graph_model(model).first_integrals()
     for row, name in enumerate(("C", "H")):
         if {"C": "lambda_y", "H": "H"}[name] not in has:  # C needs y cyclic (docs/model.md §5)
             continue

@@ -35,10 +35,10 @@ from brach_ocp.methods.direct import (
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
-from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.forms import FORMS, PARAMETER_NAMES, Form
+from brach_ocp.model.forms import FORMS, Form
+from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
     h = 1.0 / grid.intervals
     knots = ca.SX.sym("U", len(grid.roots))
     states, clock = ca.SX.sym("X", form.n_states), ca.SX.sym("s")
-    duration, parameters = ca.SX.sym("T"), ca.SX.sym("p", len(PARAMETER_NAMES))
+    duration, parameters = ca.SX.sym("T"), form.model.parameters.symbol("p")
     control = knots[0] + clock * (knots[-1] - knots[0])
     rate, running = form.dynamics()(states, control, duration, parameters)
     dae = {
@@ -117,7 +117,7 @@ def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
         "ode": h * rate,
         "quad": h * running,
     }
-    name = f"shoot_{form.name}_{form.law.name}"
+    name = f"shoot_{form.name}_{form.time_model.name}"
     if grid.integrator == "rk":
         rk = {"number_of_finite_elements": grid.steps, "simplify": True}
         return ca.integrator(name, "rk", dae, 0, 1, rk).expand()
@@ -149,7 +149,7 @@ class MultipleShootingTranscription(DirectTranscription):
         nodes = variables.add_expression("nodes", symbol("nodes", form.n_states, n + 1))
         controls = variables.add_expression("controls", symbol("controls", 1, n_knots))
         duration = variables.add_expression("duration", symbol("duration", 1, 1))
-        parameters = symbol("p", len(PARAMETER_NAMES))
+        parameters = symbol("p", len(form.model.parameters))
         self._flow = interval_integrator(form, grid).map(n)
         ends, running = self._shoot(nodes, controls, duration, parameters)
         self.constraints = Layout()
@@ -218,15 +218,15 @@ class MultipleShootingTranscription(DirectTranscription):
         lower, upper = self.bounds(problem)
         start = self.matching_start(warm)
         if start is not None:
-            result = self.run(problem, lower, upper, start["w"], (start["lam_w"], start["lam_g"]))
+            result = self.run(problem, lower, upper, start.w, (start.lam_w, start.lam_g))
         else:
             result = self.run(problem, lower, upper, self.initial_guess(problem))
         return self._solution(problem, method, result)
 
     @property
     def key(self) -> tuple:
-        """Identity of this transcription (form, law and grid)."""
-        return ("multiple_shooting", self.form.name, self.form.law.name, self.grid)
+        """Identity of this transcription (form, model and grid)."""
+        return ("multiple_shooting", self.form.name, self.form.time_model, self.grid)
 
     def error_estimate(self, problem: Problem, result: NlpResult) -> tuple[float, float]:
         """Relative final-time error estimate and lowest re-simulated scaled speed.
@@ -269,14 +269,7 @@ class MultipleShootingTranscription(DirectTranscription):
                 "steps": grid.steps if grid.integrator == "rk" else None,
                 "control": grid.control,
             },
-            extras={
-                "nlp": {
-                    "key": self.key,
-                    "w": result.w,
-                    "lam_w": result.lam_w,
-                    "lam_g": result.lam_g,
-                }
-            },
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, self.form.name),
             **samples,
         )
 
@@ -315,10 +308,10 @@ class MultipleShootingTranscription(DirectTranscription):
 
 @lru_cache(maxsize=64)
 def multiple_shooting_transcription(
-    law: DragLaw, grid: ShootingGrid
+    model: OptimalControlModel, grid: ShootingGrid
 ) -> MultipleShootingTranscription:
-    """The transcription for ``law`` and ``grid``, built once and reused."""
-    return MultipleShootingTranscription(FORMS[grid.form](law), grid)
+    """The transcription of ``model`` on ``grid``, built once and reused."""
+    return MultipleShootingTranscription(FORMS[grid.form](model), grid)
 
 
 @register
@@ -338,7 +331,7 @@ class MultipleShooting:
 
         def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
             grid = ShootingGrid.of(options, form, intervals)
-            transcription = multiple_shooting_transcription(problem.drag_law, grid)
+            transcription = multiple_shooting_transcription(problem.time_model, grid)
             return transcription.solve(problem, self.name, initial_guess)
 
         return refinement_ladder(problem, options, attempt)

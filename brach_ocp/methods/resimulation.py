@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.methods.direct import lagrange_matrix
-from brach_ocp.model.forms import PARAMETER_NAMES, Form
+from brach_ocp.model.forms import Form
 
 #: RK4 sub-steps per collocation interval.
 SUBSTEPS = 8
@@ -27,7 +27,7 @@ def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
     states = ca.SX.sym("X", form.n_states)
     controls = ca.SX.sym("U", len(roots))
     duration = ca.SX.sym("T")
-    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    p = form.model.parameters.symbol("p")
     h = ca.SX.sym("h")
 
     def rate(x, s):

@@ -31,7 +31,7 @@ success.
 
 Everything is scaled as in :mod:`brach_ocp.model.forms` (``ξ = (x - x0) / L``,
 ``η = (y - y0) / L``, ``w = v / V`` with ``V = sqrt(v0² + g L)``, ``J = t V / L``) and the
-problem data are NLP parameters, so one solver serves every problem of a drag law and an option
+problem data are NLP parameters, so one solver serves every problem of a model and an option
 set.
 """
 
@@ -50,11 +50,11 @@ from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
-from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.forms import MIN_SCALED_SPEED, GraphForm
 from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_references
+from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 #: Largest relative change of the flight time in the re-simulation with finer RK4 steps.
 INTEGRATION_RTOL = 1e-6
@@ -135,7 +135,7 @@ def hermite_weights(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def rk4_step(law: DragLaw) -> ca.Function:
+def rk4_step(model: OptimalControlModel) -> ca.Function:
     """One RK4 step of the speed (30) and the time (31) in scaled variables.
 
     ``(w, η, u, h, p) -> (w_next, ΔJ)``, with ``η, u`` the height and slope at the start, the
@@ -144,7 +144,7 @@ def rk4_step(law: DragLaw) -> ca.Function:
     w, h = ca.SX.sym("w"), ca.SX.sym("h")
     eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
     p = GLIDE_PARAMETERS.symbol("p")
-    graph = GraphForm(law).dynamics()
+    graph = GraphForm(model).dynamics()
 
     def rhs(speed_ratio, k):
         rate, running = graph(ca.vertcat(eta[k], speed_ratio), u[k], 1, p)
@@ -157,7 +157,7 @@ def rk4_step(law: DragLaw) -> ca.Function:
     w_next = w + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
     step_time = h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
     return ca.Function(
-        f"spline_rk4_{law.name}",
+        f"spline_rk4_{model.name}",
         [w, eta, u, h, p],
         [w_next, step_time],
         ["w", "eta", "u", "h", "p"],
@@ -166,7 +166,7 @@ def rk4_step(law: DragLaw) -> ca.Function:
 
 
 @cache
-def _guarded_step(law: DragLaw) -> ca.Function:
+def _guarded_step(model: OptimalControlModel) -> ca.Function:
     """An RK4 step for starting guesses: ``(w, η, u, h, p, low) -> (w_next, unresolved)``.
 
     A step is unresolved if it ends below ``low`` (or at nan) or changes the speed by half or
@@ -175,10 +175,10 @@ def _guarded_step(law: DragLaw) -> ca.Function:
     w, h, low = ca.SX.sym("w"), ca.SX.sym("h"), ca.SX.sym("low")
     eta, u = ca.SX.sym("eta", 3), ca.SX.sym("u", 3)
     p = GLIDE_PARAMETERS.symbol("p")
-    reached = rk4_step(law)(w, eta, u, h, p)[0]
+    reached = rk4_step(model)(w, eta, u, h, p)[0]
     resolved = ca.logic_and(reached > low, ca.fabs(reached - w) < w / 2)
     return ca.Function(
-        f"spline_guess_{law.name}",
+        f"spline_guess_{model.name}",
         [w, eta, u, h, p, low],
         [ca.if_else(resolved, reached, low), 1 - resolved],
     )
@@ -227,23 +227,23 @@ class SplineGrid:
 
 
 class SplineTranscription:
-    """The NLP of section 4 for one drag law and option set; parameters carry the problem.
+    """The NLP of section 4 for one model and option set; parameters carry the problem.
 
     Variables: the ordinates ``η_1 … η_n``, the spline's knot slopes ``d_0 … d_{n+1}`` and the
     speed at the end of every RK4 step, bounded below by the floor. Constraints: ``d = D η``
     (the not-a-knot map) and the RK4 steps.
     """
 
-    def __init__(self, law: DragLaw, options: SplineOptions) -> None:
-        self.law, self.options = law, options
+    def __init__(self, model: OptimalControlModel, options: SplineOptions) -> None:
+        self.model, self.options = model, options
         n = options.n
         self.knots = abscissas(n, options.spacing)
         self.slope_map = not_a_knot_slopes(self.knots)
         self.grid = SplineGrid(self.knots, options.substeps)
         self.dense = SplineGrid(self.knots, max(2 * options.substeps, -(-_DENSE_STEPS // (n + 1))))
-        self._step = rk4_step(law)
+        self._step = rk4_step(model)
         self._resimulate = self._step.mapaccum(self.dense.steps)
-        self._guess_sweep = _guarded_step(law).mapaccum(self.grid.steps)
+        self._guess_sweep = _guarded_step(model).mapaccum(self.grid.steps)
         self.variables = Layout()
         eta = self.variables.add("ordinates", n)
         slopes = self.variables.add("slopes", n + 2)
@@ -266,8 +266,8 @@ class SplineTranscription:
 
     @property
     def key(self) -> tuple:
-        """Identity of this transcription (law and options)."""
-        return ("spline", self.law, self.options)
+        """Identity of this transcription (model and options)."""
+        return ("spline", self.model, self.options)
 
     def solver(self, warm: bool) -> ca.Function:
         """The Ipopt solver, cold or warm (from given primal-dual values), built on first use."""
@@ -276,7 +276,7 @@ class SplineTranscription:
             # floor multipliers from mu / slack: unit values on the many inactive speed floors
             # would start Ipopt with a large dual infeasibility
             options["ipopt.bound_mult_init_method"] = "mu-based"
-            name = f"spline_{self.law.name}_{'warm' if warm else 'cold'}"
+            name = f"spline_{self.model.name}_{'warm' if warm else 'cold'}"
             self._solvers[warm] = ca.nlpsol(name, "ipopt", self._nlp, options)
         return self._solvers[warm]
 
@@ -308,12 +308,12 @@ class SplineTranscription:
 
         The primal-dual point of ``warm`` if it came from this transcription; else ``warm``'s
         path (a graph over increasing ``x``) interpolated at the knots if it is a success for
-        the same drag law; else the frictionless cycloid, or the chord if drag makes the
+        the same model; else the frictionless cycloid, or the chord if drag makes the
         cycloid too slow.
         """
-        nlp = warm.extras.get("nlp") if warm is not None else None
-        if nlp is not None and nlp["key"] == self.key:
-            return nlp["w"], (nlp["lam_w"], nlp["lam_g"]), "primal-dual"
+        start = warm.warm_start if warm is not None else None
+        if start is not None and start.key == self.key:
+            return start.w, (start.lam_w, start.lam_g), "primal-dual"
         x = problem.x0 + problem.length * self.knots[1:-1]
         if _usable_path(warm, problem):
             candidates = [("path", np.interp(x, warm.x, warm.y))]
@@ -386,10 +386,6 @@ class SplineTranscription:
         status, message = _status(info, least)
         if status is not Status.SOLVED:
             return failure(problem, method, status, message, **info)
-        duals = {
-            "lam_w": np.array(result["lam_x"]).ravel(),
-            "lam_g": np.array(result["lam_g"]).ravel(),
-        }
         return Solution(
             problem=problem,
             method=method,
@@ -398,8 +394,14 @@ class SplineTranscription:
             final_time=cost * problem.length / problem.speed_scale,
             lam=None,
             stats=info,
+            warm_start=WarmStart(
+                self.key,
+                np.array(result["x"]).ravel(),
+                np.array(result["lam_x"]).ravel(),
+                np.array(result["lam_g"]).ravel(),
+                "graph",
+            ),
             extras={
-                "nlp": {"key": self.key, "w": np.array(result["x"]).ravel(), **duals},
                 "knots": problem.x0 + problem.length * self.knots,
                 "ordinates": problem.y0 + problem.length * blocks["ordinates"].ravel(),
             },
@@ -408,11 +410,11 @@ class SplineTranscription:
 
 
 def _usable_path(warm: Solution | None, problem: Problem) -> bool:
-    """True if ``warm`` is a solved graph ``y(x)`` (``x`` increasing) for the same drag law."""
+    """True if ``warm`` is a solved graph ``y(x)`` (``x`` increasing) for the same model."""
     return (
         warm is not None
         and warm.success
-        and warm.problem.drag_law == problem.drag_law
+        and warm.problem.time_model is problem.time_model
         and bool(np.all(np.diff(warm.x) > 0))
     )
 
@@ -441,9 +443,11 @@ def _status(info: dict, least_speed: float) -> tuple[Status, str]:
 
 
 @lru_cache(maxsize=64)
-def spline_transcription(law: DragLaw, options: SplineOptions) -> SplineTranscription:
-    """The transcription for ``law`` and ``options``, built once and reused."""
-    return SplineTranscription(law, options)
+def spline_transcription(
+    model: OptimalControlModel, options: SplineOptions
+) -> SplineTranscription:
+    """The transcription of ``model`` for ``options``, built once and reused."""
+    return SplineTranscription(model, options)
 
 
 @register
@@ -466,6 +470,6 @@ class Spline:
                 f"{problem.v0:g} (the path starts vertically): use method='collocation' with "
                 "form='time'",
             )
-        return spline_transcription(problem.drag_law, options).solve(
+        return spline_transcription(problem.time_model, options).solve(
             problem, self.name, initial_guess
         )

@@ -2,7 +2,7 @@
 
 The paper's indirect method works with ``z = (y, y', v, λ)``: height, slope, speed and the
 multiplier ``λ`` of constraint (12). Everything here is derived from the graph-form model
-(:func:`~brach_ocp.model.glide.glide_graph_model`) and its Hamiltonian
+(:func:`~brach_ocp.model.glide.graph_model` of a glide-family model) and its Hamiltonian
 ``ℋ = L + p_y f_y + p_v f_v`` by automatic differentiation (:meth:`OptimalControlModel.pontryagin
 <brach_ocp.model.ocp.OptimalControlModel.pontryagin>`), through the relations of §5:
 
@@ -21,18 +21,19 @@ from functools import cache
 
 import casadi as ca
 
-from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model
+from brach_ocp.model.glide import graph_model
+from brach_ocp.model.ocp import OptimalControlModel
 
 
-def _paper_variables(law: DragLaw) -> dict[str, ca.SX]:
+def _paper_variables(time_model: OptimalControlModel) -> dict[str, ca.SX]:
     """Symbols ``z = (y, y', v, λ)`` and ``p``, with the costates and the Pontryagin terms."""
-    model = glide_graph_model(law)
-    z, p = ca.SX.sym("z", 4), GLIDE_PARAMETERS.symbol("p")
+    model = graph_model(time_model)
+    z, p = ca.SX.sym("z", 4), model.parameters.symbol("p")
     y, slope, v, lam = z[0], z[1], z[2], z[3]
     states = ca.vertcat(y, v)
     costate_y, costate_v = ca.SX.sym("p_y"), -lam * v
-    _, _, _, stationarity, _ = model.pontryagin(0, states, ca.vertcat(costate_y, costate_v), slope, p)
+    unknown = ca.vertcat(costate_y, costate_v)
+    stationarity = model.pontryagin(0, states, unknown, slope, p)[3]
     costate_y_value = -ca.substitute(stationarity, costate_y, 0) / ca.jacobian(
         stationarity, costate_y
     )
@@ -46,17 +47,17 @@ def _paper_variables(law: DragLaw) -> dict[str, ca.SX]:
 
 
 @cache
-def euler_lagrange(law: DragLaw) -> ca.Function:
+def euler_lagrange(model: OptimalControlModel) -> ca.Function:
     """System (24): ``(z, p) -> (z', dt/dx)`` with ``z = (y, y', v, λ)``.
 
     ``λ' = d(-p_v / v)/dx`` with ``p_v'`` from ``-∂ℋ/∂v`` and ``y''`` from ``d/dx ∂ℋ/∂y' = 0``.
     """
-    s = _paper_variables(law)
+    s = _paper_variables(model)
     v, rate = s["v"], s["rate"]
     d_lam = -(s["d_costate"][1] * v - s["costates"][1] * rate[1]) / v**2
     rhs = ca.vertcat(rate[0], s["d_slope"], rate[1], d_lam)
     return ca.Function(
-        f"euler_lagrange_{law.name}",
+        f"euler_lagrange_{model.name}",
         [s["z"], s["p"]],
         [rhs, s["running"]],
         ["z", "p"],
@@ -65,12 +66,13 @@ def euler_lagrange(law: DragLaw) -> ca.Function:
 
 
 @cache
-def first_integrals(law: DragLaw) -> ca.Function:
+def first_integrals(model: OptimalControlModel) -> ca.Function:
     """The paper's ``C = -p_y`` and ``H = -ℋ`` along an extremal: ``(z, p) -> (C, H)``.
 
     ``H`` is constant because the graph form is autonomous in ``x``; ``C`` only where ``y`` is
     cyclic (a law free of ``y``; docs/model.md §5).
     """
-    s = _paper_variables(law)
+    s = _paper_variables(model)
     values = ca.vertcat(-s["costates"][0], -s["H"])
-    return ca.Function(f"first_integrals_{law.name}", [s["z"], s["p"]], [values], ["z", "p"], ["CH"])
+    name = f"first_integrals_{model.name}"
+    return ca.Function(name, [s["z"], s["p"]], [values], ["z", "p"], ["CH"])

@@ -5,7 +5,7 @@ derived from it by the change of independent variable) on ``τ ∈ [0, 1]`` in d
 variables: each state is ``(value - offset) / scale`` with the model's declared reference
 magnitudes (docs/model.md §9), and the cost is in units of the time scale ``L / V``. Every
 quantity then is of order one, which keeps Ipopt at a few iterations. The NLP parameters are
-the model's named parameters, so one built solver serves every problem of the same drag law.
+the model's named parameters, so one built solver serves every problem of the same model.
 """
 
 from __future__ import annotations
@@ -17,12 +17,10 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.model.cycloid import solve_cycloid
-from brach_ocp.model.drag import DragLaw
-from brach_ocp.model.glide import GLIDE_PARAMETERS, glide_graph_model, glide_model
+from brach_ocp.model.glide import graph_model
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
 
-PARAMETER_NAMES = GLIDE_PARAMETERS.names
 #: Lower bound of the scaled speed ``v / V``: ``v`` stays strictly positive.
 MIN_SCALED_SPEED = 1e-4
 #: Largest slope ``|y'|`` the graph form may use; reaching it means a vertical tangent.
@@ -42,7 +40,7 @@ def scaled_dynamics(model: OptimalControlModel, name: str) -> ca.Function:
     """
     states = ca.SX.sym("X", len(model.states))
     control, duration = ca.SX.sym("U", len(model.controls)), ca.SX.sym("T")
-    p = GLIDE_PARAMETERS.symbol("p")
+    p = model.parameters.symbol("p")
     refs = model.references(model.parameters.split(p))
     offsets = ca.vertcat(*(refs[n][0] for n in model.states))
     sizes = ca.vertcat(*(refs[n][1] for n in model.states))
@@ -61,7 +59,7 @@ def scaled_dynamics(model: OptimalControlModel, name: str) -> ca.Function:
 class Form:
     """Base of the two formulations; see :class:`GraphForm` and :class:`TimeForm`."""
 
-    law: DragLaw
+    time_model: OptimalControlModel
     name = "form"
 
     @property
@@ -81,7 +79,7 @@ class Form:
 
     @cached_property
     def _dynamics(self) -> ca.Function:
-        return scaled_dynamics(self.model, f"{self.name}_{self.law.name}")
+        return scaled_dynamics(self.model, f"{self.name}_{self.time_model.name}")
 
     def dynamics(self) -> ca.Function:
         """Scaled dynamics ``(X, U, T, p) -> (dX/dτ, running cost)`` (:func:`scaled_dynamics`)."""
@@ -105,8 +103,8 @@ class GraphForm(Form):
 
     @property
     def model(self) -> OptimalControlModel:
-        """The glide in ``x`` (:func:`~brach_ocp.model.glide.glide_graph_model`)."""
-        return glide_graph_model(self.law)
+        """The model in ``x`` (:func:`~brach_ocp.model.glide.graph_model`)."""
+        return graph_model(self.time_model)
 
     def unsupported(self, problem: Problem) -> str:
         """The graph form divides by ``v``: a start from rest needs ``form='time'``."""
@@ -157,8 +155,8 @@ class TimeForm(Form):
 
     @property
     def model(self) -> OptimalControlModel:
-        """The glide in time (:func:`~brach_ocp.model.glide.glide_model`)."""
-        return glide_model(self.law)
+        """The model itself."""
+        return self.time_model
 
     def bounds(self, problem: Problem) -> dict[str, np.ndarray]:
         """Scaled state and control bounds, with the fixed end values."""
@@ -238,7 +236,7 @@ def preferred_forms(problem: Problem, form: str) -> tuple[str, ...]:
     """
     if form != "auto":
         return (form,)
-    if GraphForm(problem.drag_law).unsupported(problem):
+    if GraphForm(problem.time_model).unsupported(problem):
         return ("time",)
     steep = abs(problem.y1 - problem.y0) > AUTO_GRAPH_MAX_CHORD_SLOPE * problem.length
     return ("time", "graph") if steep else ("graph", "time")

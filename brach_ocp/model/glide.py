@@ -13,6 +13,7 @@ from functools import cache
 import casadi as ca
 
 from brach_ocp.model.drag import DragLaw
+from brach_ocp.model.families import ModelFamily, register_model
 from brach_ocp.model.ocp import NamedLayout, OptimalControlModel, Quantity
 
 #: The glide's parameters: the problem data of every solver, in one place.
@@ -83,10 +84,27 @@ def glide_model(law: DragLaw) -> OptimalControlModel:
         rates=rates,
         cost=lambda t, z, u, p: 1,
         references=glide_references,
+        origin=(glide_model, (law,)),
     )
 
 
 @cache
+def graph_model(model: OptimalControlModel) -> OptimalControlModel:
+    """The graph form of a glide-family ``model``: in ``x``, control ``y' = tan θ`` (16)."""
+    return model.change_independent(
+        "x", {"theta": (SLOPE, ca.atan)}, origin=(graph_model, (model,))
+    )
+
+
 def glide_graph_model(law: DragLaw) -> OptimalControlModel:
-    """The paper's graph form: :func:`glide_model` in ``x``, control ``y' = tan θ`` (16)."""
-    return glide_model(law).change_independent("x", {"theta": (SLOPE, ca.atan)})
+    """The paper's graph form of the glide with drag ``law`` (:func:`graph_model`)."""
+    return graph_model(glide_model(law))
+
+
+def _glide_frictionless(problem) -> bool:
+    """No drag: law ``"none"``, or a law that vanishes with ``c = 0``."""
+    law = problem.drag_law
+    return law.name == "none" or (problem.c == 0.0 and law.vanishes_at_zero_coefficient)
+
+
+GLIDE = register_model(ModelFamily("glide", glide_model, frictionless=_glide_frictionless))

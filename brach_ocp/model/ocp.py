@@ -108,6 +108,8 @@ class OptimalControlModel:
         the scale of the cost.
     notes : dict
         What a derived model was derived from.
+    origin : tuple, optional
+        ``(factory, args)`` that rebuilds this model (set by cached factories).
     """
 
     name: str
@@ -119,6 +121,15 @@ class OptimalControlModel:
     cost: CostExpression
     references: Callable[[dict], dict] | None = None
     notes: dict = field(default_factory=dict)
+    origin: tuple | None = None
+
+    def __reduce__(self):
+        """Pickle by how the model was made (``origin = (factory, args)``), so that a model
+        sent to another process is the cached object there too; models without an origin
+        cannot be pickled."""
+        if self.origin is None:
+            raise TypeError(f"model {self.name}: no origin to pickle it by")
+        return self.origin
 
     @cached_property
     def symbols(self) -> dict[str, ca.SX]:
@@ -144,10 +155,8 @@ class OptimalControlModel:
     def depends_on(self, name: str) -> bool:
         """True if ``f`` or ``L`` depends on the state or independent variable ``name``."""
         sym = self.symbols
-        if name == self.independent.name:
-            target = sym["s"]
-        else:
-            target = sym["z"][self.states.index(name)]
+        independent = name == self.independent.name
+        target = sym["s"] if independent else sym["z"][self.states.index(name)]
         return bool(ca.depends_on(ca.vertcat(sym["f"], sym["L"]), target))
 
     @property
@@ -173,6 +182,7 @@ class OptimalControlModel:
         self,
         state: str,
         control_map: Mapping[str, tuple[Quantity, Callable[[Any], Any]]] | None = None,
+        origin: tuple | None = None,
     ) -> OptimalControlModel:
         """The same problem with ``state`` as independent variable (docs/model.md §3).
 
@@ -186,6 +196,8 @@ class OptimalControlModel:
         control_map : mapping, optional
             ``{old control: (new control, old = function(new))}``, a change of control
             (for instance the slope ``tan θ`` for the path angle ``θ``).
+        origin : tuple, optional
+            ``(factory, args)`` of the derived model (see :class:`OptimalControlModel`).
 
         Raises
         ------
@@ -235,6 +247,7 @@ class OptimalControlModel:
             cost=cost,
             references=self.references,
             notes={**self.notes, "original": self, "control_map": control_map},
+            origin=origin,
         )
 
     @cached_property

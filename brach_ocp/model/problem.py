@@ -10,7 +10,9 @@ from typing import Any
 import numpy as np
 
 from brach_ocp.model.drag import DRAG_LAWS, DragLaw, custom_drag_law
+from brach_ocp.model.families import ModelFamily, get_model_family
 from brach_ocp.model.glide import GLIDE_PARAMETERS, speed_scale
+from brach_ocp.model.ocp import OptimalControlModel
 
 PAPER_DATA = {"x0": 0.0, "y0": 3000.0, "x1": 2000.0, "y1": 3000.0, "v0": 200.0, "g": 9.81}
 
@@ -25,8 +27,8 @@ def _finite_number(name: str, value: Any) -> float:
         raise TypeError(f"{name}: expected a real number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name}: expected a finite number, got {value!r}")
-    if abs(value) > MAGNITUDE_LIMITS[name]:
-        limit = MAGNITUDE_LIMITS[name]
+    limit = MAGNITUDE_LIMITS.get(name, MAGNITUDE_LIMITS["c"])
+    if abs(value) > limit:
         raise ValueError(f"{name}: expected a magnitude at most {limit:g}, got {value!r}")
     return float(value)
 
@@ -50,6 +52,18 @@ def resolve_drag(drag: Any) -> DragLaw:
     raise TypeError(f"drag: expected a law name, a DragLaw or a function r(v), got {drag!r}")
 
 
+def _model_parameters(family: ModelFamily, params: Any) -> tuple[tuple[str, float], ...]:
+    """``params`` checked against the family's extra parameters, as sorted pairs."""
+    values = dict(params)
+    expected = set(family.extra_parameters)
+    if set(values) != expected:
+        raise ValueError(
+            f"params: expected values for {sorted(expected)} (model {family.name!r}), "
+            f"got {sorted(values)}"
+        )
+    return tuple(sorted((name, _finite_number(name, value)) for name, value in values.items()))
+
+
 @dataclass(frozen=True)
 class Problem:
     """Minimum-time glide from ``P0 = (x0, y0)`` at speed ``v0`` to ``P1 = (x1, y1)``.
@@ -69,6 +83,11 @@ class Problem:
         ``"none"``, ``"constant"``, ``"linear"``, ``"quadratic"``, or ``r(v)`` in CasADi.
     c : float
         Drag coefficient, ``c >= 0``.
+    model : str
+        A registered model family (:data:`~brach_ocp.model.families.MODELS`): ``"glide"``
+        (the paper's, docs/model.md §2) or ``"coulomb"`` (docs/model.md §11).
+    params : mapping
+        Values of the model's extra parameters (none for the glide; ``mu`` for Coulomb).
     """
 
     x0: float
@@ -79,6 +98,8 @@ class Problem:
     g: float = 9.81
     drag: Any = "none"
     c: float = 0.0
+    model: str = "glide"
+    params: Any = ()
     drag_law: DragLaw = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -95,6 +116,7 @@ class Problem:
         object.__setattr__(self, "drag_law", resolve_drag(self.drag))
         if not isinstance(self.drag, (str, DragLaw)):
             object.__setattr__(self, "drag", self.drag_law)
+        object.__setattr__(self, "params", _model_parameters(self.family, self.params))
 
     @classmethod
     def paper(cls, drag: Any = "none", c: float = 0.0, **overrides: float) -> Problem:
@@ -131,14 +153,22 @@ class Problem:
         return self.drag_law.name
 
     @property
+    def family(self) -> ModelFamily:
+        """The registered model family named by ``model``."""
+        return get_model_family(self.model)
+
+    @property
+    def time_model(self) -> OptimalControlModel:
+        """The model of this problem in time form (built once per family and drag law)."""
+        return self.family.build(self.drag_law)
+
+    @property
     def frictionless(self) -> bool:
-        """True when ``r ≡ 0`` (law ``"none"``, or a law that vanishes with ``c = 0``)."""
-        return self.drag_law.name == "none" or (
-            self.c == 0.0 and self.drag_law.vanishes_at_zero_coefficient
-        )
+        """True where the frictionless cycloid is the answer (no drag, no friction)."""
+        return self.family.frictionless(self)
 
     @property
     def parameters(self) -> np.ndarray:
-        """The glide model's named parameters (:data:`~brach_ocp.model.glide.GLIDE_PARAMETERS`)
-        as the numeric vector of every built solver."""
-        return GLIDE_PARAMETERS.pack(self)
+        """The model's named parameters as the numeric vector of every built solver."""
+        values = {name: getattr(self, name) for name in GLIDE_PARAMETERS} | dict(self.params)
+        return self.time_model.parameters.pack(values)
