@@ -2,19 +2,24 @@
 
 * ``paths_<law>``: the optimal paths ``y(x)`` for each coefficient (the paper's Figs 2-4),
   with the frictionless cycloid for reference; ``paths_all``: those panels side by side;
+  ``paths_none`` (a frictionless sweep): every method's path over the cycloid, and its error;
 * ``direct_vs_indirect_<law>``: a direct and the indirect path overlaid, and their difference;
 * ``trends``: minimum time, trough depth ``y0 - min y`` and final speed against ``c``, a
-  column per drag law;
+  column per drag law, with the coefficients that were infeasible or failed marked;
 * ``multiplier_<law>``: ``λ(x)`` of the indirect method against the direct costate estimate
-  ``λ = -p_v / v`` (model.md), and their difference.
+  ``λ = -p_v / v`` (``docs/model.md``), and their difference.
 
-Each is saved as 300 dpi PNG and as PDF (TrueType fonts embedded) under ``figures/``.
-matplotlib is imported only here, and pyplot not at all: figures never touch the caller's backend.
+Differences are plotted in the unit that fits their size (µm for heights near 1e-6 m, a power
+of ten in the label otherwise), never with an offset text. Height axes say how much the
+vertical scale is stretched. Each figure is saved as 300 dpi PNG and as PDF (TrueType fonts
+embedded) under ``figures/``. matplotlib is imported only here, and pyplot not at all: figures
+never touch the caller's backend.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +40,8 @@ FORMULAS = {"none": "r = 0", "constant": "r = c", "linear": "r = c v", "quadrati
 MAX_CURVES = 8
 #: At most about this many markers on a direct solution's curve.
 MAX_MARKERS = 40
+#: A trend with fewer points than this is drawn as markers only (no lines between them).
+DENSE = 25
 #: Resolution of the PNG files.
 DPI = 300
 STYLE = {
@@ -51,6 +58,19 @@ STYLE = {
     "ps.fonttype": 42,
 }
 _REFERENCE = {"color": "0.25", "linestyle": ":", "linewidth": 1.1}
+_ENDS = {"marker": "s", "color": "k", "markersize": 4, "linestyle": "none"}
+_TROUGH = {"marker": "o", "markersize": 3, "linestyle": "none"}
+#: Marker styles of the methods in ``trends`` and ``paths_none``: open and shrinking, so that
+#: coinciding values stay visible one inside the other.
+_METHOD_MARKERS = (
+    {"marker": "o", "markersize": 6.5, "markerfacecolor": "none"},
+    {"marker": "s", "markersize": 4.5, "markerfacecolor": "none"},
+    {"marker": "+", "markersize": 4.5},
+    {"marker": "x", "markersize": 3.5},
+)
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+_PREFIXES = ((1.0, "m"), (1e3, "mm"), (1e6, "µm"), (1e9, "nm"))
+_INFEASIBLE = ("infeasible_energy", "infeasible_drag")
 
 
 class StudyData:
@@ -67,9 +87,13 @@ class StudyData:
         self.direct = direct[0] if direct else None
         self.primary = self.direct or self.methods[0]
 
-    def rows_of(self, law: str, method: str) -> list[dict[str, Any]]:
-        """Successful rows of ``law`` and ``method``, by increasing ``c``."""
-        rows = [r for r in self.rows if r["drag"] == law and r["method"] == method and r["success"]]
+    def rows_of(self, law: str, method: str, success: bool = True) -> list[dict[str, Any]]:
+        """Rows of ``law`` and ``method`` that succeeded (or failed), by increasing ``c``."""
+        rows = [
+            r
+            for r in self.rows
+            if r["drag"] == law and r["method"] == method and bool(r["success"]) == success
+        ]
         return sorted(rows, key=lambda r: r["c"])
 
     def track(self, row: dict[str, Any]) -> Track | None:
@@ -116,16 +140,28 @@ def figure_jobs(folder: ResultsFolder, figures: Sequence[str]) -> list[tuple[str
     return jobs
 
 
+def build_figure(folder: str | Path, job: tuple[str, str | None]):
+    """One job of :func:`figure_jobs` as a laid-out :class:`matplotlib.figure.Figure`.
+
+    Call it inside ``matplotlib.rc_context(STYLE)`` for the saved look.
+    """
+    plt = _Figures()
+    kind, law = job
+    figure = _BUILDERS[kind](plt, StudyData(ResultsFolder(folder)), law)
+    for _ in range(2):  # the steps after layout change labels, and so the layout
+        figure.tight_layout(pad=0.4)
+        plt.finish()
+    return figure
+
+
 def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
     """Draw one job of :func:`figure_jobs`; returns the PNG and PDF paths."""
     import matplotlib
 
     results = ResultsFolder(folder)
-    data = StudyData(results)
     kind, law = job
     with matplotlib.rc_context(STYLE):
-        figure = _BUILDERS[kind](_Figures(), data, law)
-        figure.tight_layout(pad=0.4)
+        figure = build_figure(folder, job)
         name = kind if law is None else f"{kind}_{law}"
         paths = [results.figures / f"{name}.png", results.figures / f"{name}.pdf"]
         results.figures.mkdir(parents=True, exist_ok=True)
@@ -136,12 +172,44 @@ def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
     return paths
 
 
+def caption(name: str) -> str:
+    """A caption for the figure file stem ``name`` (``paths_linear``, ``trends``, ...)."""
+    if name in _CAPTIONS:
+        return _CAPTIONS[name]
+    kind = next((k for k in _CAPTIONS if name.startswith(f"{k}_")), None)
+    if kind is None:
+        return name
+    return _CAPTIONS[kind].format(law=_law_title(name.removeprefix(f"{kind}_")))
+
+
+_CAPTIONS = {
+    "paths": "Minimum-time paths y(x) for each coefficient, {law}, with the frictionless "
+    "cycloid dotted; squares mark P0 and P1, dots the lowest point of each path.",
+    "paths_all": "The paths of each drag law side by side (the paper's Figs 2-4), on a shared "
+    "height axis, with the frictionless cycloid dotted.",
+    "paths_none": "Without drag: each method's path over the closed-form cycloid (top) and its "
+    "height error against the cycloid (bottom).",
+    "direct_vs_indirect": "Direct path (markers) over the indirect solution of system (24) "
+    "(lines), {law} (top), and their height difference on a common grid (bottom).",
+    "multiplier": "The multiplier λ(x) of system (24) (lines) against the direct estimate "
+    "λ = −p_v/v from the defect multipliers (markers), {law}, and their difference.",
+    "trends": "Minimum time, trough depth and final speed against the drag coefficient, a "
+    "column per law; the dotted line is the frictionless value, vertical dashed lines mark "
+    "coefficients that are infeasible or failed.",
+}
+
+
 class _Figures:
     """The two pyplot calls the builders need, without pyplot's global state or backend.
 
     Figures are plain :class:`matplotlib.figure.Figure` objects, saved through the Agg
-    canvas, so drawing never changes the caller's backend (a Jupyter kernel's, say).
+    canvas, so drawing never changes the caller's backend (a Jupyter kernel's, say). Steps
+    that need the final layout (the vertical exaggeration of height axes) wait in
+    :meth:`after_layout`.
     """
+
+    def __init__(self) -> None:
+        self._pending: list[Callable[[], None]] = []
 
     @staticmethod
     def subplots(nrows: int = 1, ncols: int = 1, figsize=None, **options):
@@ -155,6 +223,15 @@ class _Figures:
         import matplotlib
 
         return matplotlib.colormaps[name]
+
+    def after_layout(self, step: Callable[[], None]) -> None:
+        """Run ``step`` once the figure is laid out."""
+        self._pending.append(step)
+
+    def finish(self) -> None:
+        """Run the steps waiting for the layout (again after each new layout)."""
+        for step in self._pending:
+            step()
 
 
 def _label(law: str, c: float, method: str) -> str:
@@ -177,10 +254,51 @@ def _colours(plt, count: int) -> list:
     return list(plt.get_cmap("viridis")(np.linspace(0.0, 0.85, max(count, 1))))
 
 
+def _above(count: int, index: int) -> int:
+    """z-order that puts curve ``index`` of ``count`` above every later one (larger ``c``)."""
+    return 2 + count - index
+
+
+def _power(exponent: int) -> str:
+    return f"10{str(exponent).translate(_SUPERSCRIPT)}"
+
+
+def fitting_unit(values: np.ndarray, unit: str) -> tuple[float, str]:
+    """The factor and unit label that bring ``values`` to between 1 and 1000 in size.
+
+    Lengths in ``m`` take an SI prefix (mm, µm, nm); other units a power of ten
+    (``10⁻¹³ s³/m²``). Returns ``(factor, label)``: plot ``values * factor`` against ``label``.
+    """
+    finite = np.abs(np.asarray(values, dtype=float))
+    finite = finite[np.isfinite(finite)]
+    largest = float(finite.max()) if finite.size else 0.0
+    if largest == 0.0:
+        return 1.0, unit
+    if unit == "m":
+        return next(((f, u) for f, u in _PREFIXES if largest * f >= 1.0), _PREFIXES[-1])
+    exponent = 3 * math.floor(math.log10(largest) / 3)
+    if exponent == 0:
+        return 1.0, unit
+    return 10.0**-exponent, f"{_power(exponent)} {unit}"
+
+
+def _exaggeration_note(axes, label: str = "height y (m)") -> None:
+    """Add to the y label of ``axes`` how many times its vertical scale exceeds the horizontal."""
+    (x0, x1), (y0, y1) = axes.get_xlim(), axes.get_ylim()
+    box = axes.get_position()
+    width, height = box.width * axes.figure.get_figwidth(), box.height * axes.figure.get_figheight()
+    stretch = (abs(x1 - x0) / width) / (abs(y1 - y0) / height)
+    note = f"\nvertical exaggeration ×{stretch:.0f}" if stretch > 1.5 else ""
+    axes.set_ylabel(label + note)
+
+
 def _paths(plt, data: StudyData, law: str):
     """Paper Figs 2-4: the optimal paths of one law, one per coefficient."""
+    if law == "none":
+        return _frictionless(plt, data)
     figure, axes = plt.subplots(figsize=(6.0, 3.6))
-    _draw_paths(plt, axes, data, law)
+    _draw_paths(plt, axes, data, law, markers=True)
+    plt.after_layout(lambda: _exaggeration_note(axes))
     axes.set_title(f"Minimum-time paths, {_law_title(law)}, {data.primary}")
     return figure
 
@@ -189,83 +307,154 @@ def _all_paths(plt, data: StudyData, law: None = None):
     """Figs 2-4 side by side: a panel per drag law, on shared height axes."""
     laws = [law for law in data.laws if law != "none" and data.rows_of(law, data.primary)]
     figure, axes = plt.subplots(
-        1, len(laws), figsize=(3.2 * len(laws), 3.4), sharey=True, squeeze=False
+        1, len(laws), figsize=(3.2 * len(laws), 3.6), sharey=True, squeeze=False
     )
-    for panel, law in zip(axes[0], laws, strict=True):
-        _draw_paths(plt, panel, data, law)
+    for index, (panel, law) in enumerate(zip(axes[0], laws, strict=True)):
+        _draw_paths(plt, panel, data, law, markers=index == 0)
         panel.set_title(_law_title(law))
     for panel in axes[0][1:]:
         panel.set_ylabel("")
+    plt.after_layout(lambda: _exaggeration_note(axes[0][0]))
     return figure
 
 
-def _draw_paths(plt, axes, data: StudyData, law: str) -> None:
-    """The paths of ``law`` for each coefficient, their troughs and the cycloid, on ``axes``."""
+def _draw_paths(plt, axes, data: StudyData, law: str, markers: bool) -> None:
+    """The paths of ``law`` for each coefficient, their troughs and the cycloid, on ``axes``.
+
+    ``markers`` adds the end points, troughs and cycloid to the legend.
+    """
     rows = _subset(data.rows_of(law, data.primary))
     for row, colour in zip(rows, _colours(plt, len(rows)), strict=True):
         track = data.track(row)
         if track is not None:
             axes.plot(track.x, track.y, color=colour, label=_label(law, row["c"], data.primary))
-            axes.plot(row["lowest_x"], row["lowest_y"], "o", color=colour, markersize=3)
-    problem = data.frictionless()
+            axes.plot(row["lowest_x"], row["lowest_y"], color=colour, **_TROUGH)
+    legend = "no drag (cycloid)" if markers else None
+    _reference_paths(axes, data.frictionless(), legend, troughs=markers)
+    axes.legend(loc="upper center", frameon=False)
+
+
+def _reference_paths(axes, problem: Problem, legend: str | None, troughs: bool) -> None:
+    """The cycloid and the end points; ``legend`` labels the cycloid and puts the end points
+    (and with ``troughs`` the lowest-point marker) in the legend (None leaves them out)."""
     x = np.linspace(problem.x0, problem.x1, 400)
-    axes.plot(x, solve_cycloid(problem).sample(x)["y"], **_REFERENCE, label="no drag (cycloid)")
-    axes.plot([problem.x0, problem.x1], [problem.y0, problem.y1], "ks", markersize=4)
+    axes.plot(x, solve_cycloid(problem).sample(x)["y"], **_REFERENCE, label=legend)
+    ends = "P0, P1" if legend else None
+    axes.plot([problem.x0, problem.x1], [problem.y0, problem.y1], **_ENDS, label=ends)
+    if legend and troughs:
+        axes.plot([], [], color="0.4", **_TROUGH, label="lowest point")
     axes.set(xlabel="horizontal distance x (m)", ylabel="height y (m)")
-    axes.legend(loc="best", frameon=False)
 
 
-def _overlay(
-    plt, data: StudyData, law: str, quantity: str, labels: tuple[str, str, str], scale: float
-):
-    """Direct and indirect ``quantity`` overlaid (top) and their difference (bottom)."""
-    figure, (top, bottom) = plt.subplots(
-        2, 1, figsize=(6.0, 5.0), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
-    )
-    pairs = _subset(data.pairs(law, "indirect"))
-    for (row, direct, indirect), colour in zip(pairs, _colours(plt, len(pairs)), strict=True):
-        shared = common_grid(direct, indirect)
-        top.plot(
-            indirect.x,
-            getattr(indirect, quantity),
-            color=colour,
-            label=_label(law, row["c"], "indirect"),
-        )
-        top.plot(
-            direct.x,
-            getattr(direct, quantity),
-            "o",
-            color=colour,
-            markersize=2.2,
-            markevery=max(1, len(direct.x) // MAX_MARKERS),
-        )
-        if shared is not None and quantity in shared[1]:
-            grid, values = shared
-            difference = (values[quantity][0] - values[quantity][1]) * scale
-            bottom.plot(grid, difference, color=colour)
-    top.plot([], [], "k-", label="indirect (system (24))")
-    top.plot([], [], "ko", markersize=2.2, label=f"{data.direct} (direct)")
-    title, ylabel, unit = labels
-    top.set(ylabel=ylabel, title=f"{title}, {_law_title(law)}")
-    top.legend(loc="best", frameon=False, ncol=2)
-    bottom.set(xlabel="horizontal distance x (m)", ylabel=f"{data.direct} − indirect ({unit})")
-    for axes in (top, bottom):
-        axes.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
+def _frictionless(plt, data: StudyData):
+    """Without drag: each method's path over the cycloid, and its height error against it."""
+    figure, (top, bottom) = _two_panels(plt)
+    problem = data.frictionless()
+    cycloid = solve_cycloid(problem)
+    rows = [row for m in data.methods if m != "analytic" for row in data.rows_of("none", m)]
+    tracks = [(row, data.track(row)) for row in rows]
+    tracks = [(row, track) for row, track in tracks if track is not None]
+    errors = [track.y - cycloid.sample(track.x)["y"] for _, track in tracks]
+    factor, unit = fitting_unit(np.concatenate(errors) if errors else np.zeros(1), "m")
+    for k, ((row, track), error) in enumerate(zip(tracks, errors, strict=True)):
+        style = {**_METHOD_MARKERS[k % len(_METHOD_MARKERS)], "color": f"C{k}"}
+        every = max(1, len(track.x) // MAX_MARKERS)
+        label = f"{row['method']}, T = {row['final_time']:.10f} s"
+        top.plot(track.x, track.y, linestyle="none", markevery=every, label=label, **style)
+        bottom.plot(track.x, error * factor, color=f"C{k}", label=row["method"])
+    legend = f"cycloid (closed form), T = {cycloid.final_time:.10f} s"
+    _reference_paths(top, problem, legend, troughs=False)
+    top.set(xlabel="", title="Paths without drag: the direct methods against the cycloid")
+    top.legend(loc="upper center", frameon=False)
+    bottom.set(xlabel="horizontal distance x (m)", ylabel=f"y − y_cycloid ({unit})")
+    bottom.legend(loc="best", frameon=False)
+    plt.after_layout(lambda: _exaggeration_note(top))
     return figure
 
 
+def _two_panels(plt):
+    return plt.subplots(
+        2, 1, figsize=(6.0, 5.0), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
+    )
+
+
+def _overlay(plt, data: StudyData, law: str, quantity: str, labels: tuple[str, ...]):
+    """Direct and indirect ``quantity`` overlaid (top) and their difference (bottom).
+
+    ``labels`` are the title, the quantity's name, its symbol and its unit. Returns the figure
+    and the top axes.
+    """
+    figure, (top, bottom) = _two_panels(plt)
+    pairs = _subset(data.pairs(law, "indirect"))
+    title, name, symbol, unit = labels
+    shown = _draw_overlay(plt, (top, bottom), pairs, quantity, unit)
+    for row, colour, z in zip(*_curve_styles(plt, pairs), strict=True):
+        top.plot([], [], color=colour, label=_label(law, row["c"], "indirect"), zorder=z)
+    top.plot([], [], "k-", label="indirect (system (24))")
+    top.plot([], [], "ko", markersize=2.2, label=f"{data.direct} (direct)")
+    top.set(ylabel=f"{name} {symbol} ({shown[0]})", title=f"{title}, {_law_title(law)}")
+    top.legend(loc="best", frameon=False, ncol=2)
+    bottom.set(xlabel="horizontal distance x (m)", ylabel=f"Δ{symbol} ({shown[1]})")
+    note = f"{data.direct} − indirect"
+    bottom.text(0.01, 0.97, note, transform=bottom.transAxes, va="top", fontsize=7.5)
+    return figure, top
+
+
+def _curve_styles(plt, pairs: list) -> tuple[list, list, list]:
+    """Rows, colours and z-orders of the curves: smaller coefficients above larger ones,
+    whose differences are the largest and would hide them."""
+    rows = [row for row, _, _ in pairs]
+    return rows, _colours(plt, len(pairs)), [_above(len(pairs), k) for k in range(len(pairs))]
+
+
+def _draw_overlay(plt, panels, pairs: list, quantity: str, unit: str) -> tuple[str, str]:
+    """Draw the curves of ``_overlay``; returns the units of the two panels."""
+    top, bottom = panels
+    differences = [_difference(direct, indirect, quantity) for _, direct, indirect in pairs]
+    scale, shown = fitting_unit(
+        np.concatenate([getattr(track, quantity) for _, track, _ in pairs] or [np.zeros(1)]), unit
+    )
+    found = [d for _, d in differences if d is not None]
+    factor, difference_unit = fitting_unit(np.concatenate(found or [np.zeros(1)]), unit)
+    for (_, direct, indirect), colour, z, (grid, difference) in zip(
+        pairs, *_curve_styles(plt, pairs)[1:], differences, strict=True
+    ):
+        top.plot(indirect.x, getattr(indirect, quantity) * scale, color=colour, zorder=z)
+        every = max(1, len(direct.x) // MAX_MARKERS)
+        marks = {"color": colour, "markersize": 2.2, "markevery": every, "zorder": z}
+        top.plot(direct.x, getattr(direct, quantity) * scale, "o", **marks)
+        if difference is not None:
+            bottom.plot(grid, difference * factor, color=colour, zorder=z)
+    return shown, difference_unit
+
+
+def _difference(direct: Track, indirect: Track, quantity: str):
+    """``(grid, direct − indirect)`` of ``quantity`` on the common grid, or ``(None, None)``."""
+    shared = common_grid(direct, indirect)
+    if shared is None or quantity not in shared[1]:
+        return None, None
+    grid, values = shared
+    return grid, values[quantity][0] - values[quantity][1]
+
+
 def _direct_vs_indirect(plt, data: StudyData, law: str):
-    labels = (f"Path: {data.direct} against indirect", "height y (m)", "mm")
-    return _overlay(plt, data, law, "y", labels, 1e3)
+    labels = (f"Path: {data.direct} against indirect", "height", "y", "m")
+    figure, top = _overlay(plt, data, law, "y", labels)
+    label = top.get_ylabel()
+    plt.after_layout(lambda: _exaggeration_note(top, label))
+    return figure
 
 
 def _multiplier(plt, data: StudyData, law: str):
-    labels = (
-        f"Multiplier λ: indirect against the {data.direct} estimate −p_v/v",
-        "multiplier λ (s³/m²)",
-        "s³/m²",
-    )
-    return _overlay(plt, data, law, "lam", labels, 1.0)
+    labels = (f"Multiplier λ: indirect and {data.direct} −p_v/v", "multiplier", "λ", "s³/m²")
+    return _overlay(plt, data, law, "lam", labels)[0]
+
+
+_QUANTITIES = (
+    ("final_time", "minimum time (s)"),
+    ("depth", "trough depth\ny0 − min y (m)"),
+    ("final_speed", "final speed (m/s)"),
+)
 
 
 def _trends(plt, data: StudyData, law: None = None):
@@ -281,41 +470,72 @@ def _trends(plt, data: StudyData, law: None = None):
         "depth": problem.y0 - exact.lowest_point[1],
         "final_speed": exact.final_speed,
     }
-    quantities = [
-        ("final_time", "minimum time (s)"),
-        ("depth", "trough depth\ny0 − min y (m)"),
-        ("final_speed", "final speed (m/s)"),
-    ]
-    markers = "osd^v<>"
     for column, name in enumerate(laws):
-        for index, method in enumerate(data.methods):
-            rows = data.rows_of(name, method)
-            if not rows:
-                continue
-            c = np.array([r["c"] for r in rows])
-            values = {
-                "final_time": [r["final_time"] for r in rows],
-                "depth": [problem.y0 - r["lowest_y"] for r in rows],
-                "final_speed": [r["final_speed"] for r in rows],
-            }
-            style = {
-                "marker": markers[index % len(markers)],
-                "markersize": 3.5 if len(c) <= 25 else 0,
-                "linestyle": "-" if index == 0 else "none",
-                "label": method,
-            }
-            for row, (key, _) in enumerate(quantities):
-                axes[row, column].plot(c, values[key], **style)
-        for row, (key, label) in enumerate(quantities):
-            axes[row, column].axhline(reference[key], **_REFERENCE, label="no drag")
+        every = [r["c"] for r in data.rows if r["drag"] == name]
+        factor, unit = fitting_unit(np.array(every or [0.0]), UNITS.get(name, ""))
+        _trend_column(axes[:, column], data, name, (problem.y0, factor))
+        for panel, (key, label) in zip(axes[:, column], _QUANTITIES, strict=True):
+            panel.axhline(reference[key], **_REFERENCE, label="no drag")
             if column == 0:
-                axes[row, column].set_ylabel(label)
-        unit = UNITS.get(name, "")
-        axes[-1, column].set_xlabel(f"c ({unit})" if unit else "c")
-        axes[-1, column].ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
+                panel.set_ylabel(label)
+        axes[-1, column].set_xlabel(f"c ({unit})" if unit.strip() else "c")
         axes[0, column].set_title(_law_title(name))
-    axes[0, 0].legend(loc="best", frameon=False)
+    handles = {}
+    for panel in axes[0]:
+        for handle, label in zip(*panel.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    axes[0, 0].legend(handles.values(), handles.keys(), loc="best", frameon=False)
     return figure
+
+
+def _trend_column(panels, data: StudyData, law: str, scales: tuple[float, float]) -> None:
+    """The three trends of one law, each method's points, and the unsolved coefficients.
+
+    ``scales`` are the start height ``y0`` and the factor ``c`` is plotted with.
+    """
+    y0, factor = scales
+    for index, method in enumerate(data.methods):
+        rows = data.rows_of(law, method)
+        if not rows:
+            continue
+        c = np.array([r["c"] for r in rows]) * factor
+        values = {
+            "final_time": [r["final_time"] for r in rows],
+            "depth": [y0 - r["lowest_y"] for r in rows],
+            "final_speed": [r["final_speed"] for r in rows],
+        }
+        dense = len(c) >= DENSE
+        style = {
+            **_METHOD_MARKERS[index % len(_METHOD_MARKERS)],
+            "color": f"C{index}",
+            "linestyle": "-" if dense and index == 0 else "none",
+            "label": method,
+        }
+        if dense:
+            style["markersize"] = 0
+        for panel, (key, _) in zip(panels, _QUANTITIES, strict=True):
+            panel.plot(c, values[key], **style)
+    _mark_unsolved(panels, data, law, factor)
+
+
+def _mark_unsolved(panels, data: StudyData, law: str, factor: float) -> None:
+    """Dashed verticals at the coefficients the primary method did not solve, and x limits
+    that take in every coefficient of the sweep."""
+    failed = data.rows_of(law, data.primary, success=False)
+    kinds = {
+        "infeasible (energy bound)": [r["c"] for r in failed if r["status"] in _INFEASIBLE],
+        "not solved": [r["c"] for r in failed if r["status"] not in _INFEASIBLE],
+    }
+    for (label, c), colour in zip(kinds.items(), ("C3", "C1"), strict=True):
+        for k, value in enumerate(c):
+            for panel in panels:
+                line = {"color": colour, "linestyle": "--", "linewidth": 0.9}
+                panel.axvline(value * factor, **line, label=label if k == 0 else None)
+    every = [r["c"] * factor for r in data.rows if r["drag"] == law]
+    if every:
+        low, high = min(every), max(every)
+        margin = 0.05 * (high - low) or 0.05 * abs(high) or 1.0
+        panels[-1].set_xlim(low - margin, high + margin)
 
 
 _BUILDERS = {
