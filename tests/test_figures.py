@@ -1,0 +1,243 @@
+"""Figures a reader can use: every text on the canvas, the units that fit, the marks explained.
+
+Two small studies are run once (a drag study with an infeasible coefficient, and the
+frictionless check); every figure they support is built and inspected as drawn.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+import yaml
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.text import Text
+
+from brach_ocp import cli, plotting
+from brach_ocp.studies.config import FIGURES
+from brach_ocp.studies.results import ResultsFolder
+
+PROBLEM = {"x0": 0, "y0": 3000, "x1": 2000, "y1": 3000, "v0": 200, "g": 9.81}
+#: A text may overhang the canvas by this much (pixels at 100 dpi) before it counts as cut.
+OVERHANG = 0.5
+#: Constant drag is infeasible for these data from c = 10 m/s² (the energy bound).
+INFEASIBLE_C = 12.0
+DRAG = {
+    "title": "figures test",
+    "problem": PROBLEM,
+    "sweeps": [
+        {"drag": "constant", "c": [1, 5, INFEASIBLE_C]},
+        {"drag": "quadratic", "c": [5e-5, 1.25e-4]},
+    ],
+    "methods": {"collocation": {}, "indirect": {}},
+    "compare": [["collocation", "indirect"]],
+    "figures": list(FIGURES),
+}
+FRICTIONLESS = {
+    "title": "frictionless figures test",
+    "problem": PROBLEM,
+    "sweeps": [{"drag": "none"}],
+    "methods": {"analytic": {}, "collocation": {}, "multiple_shooting": {}},
+    "compare": [["analytic", "collocation"], ["analytic", "multiple_shooting"]],
+    "figures": ["paths"],
+}
+
+
+def _study(tmp_path_factory, config: dict, code: int) -> Path:
+    root = tmp_path_factory.mktemp(config["title"].replace(" ", "_"))
+    path = root / "config.yaml"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    out = root / "results"
+    assert cli.main(["run", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == code
+    return out
+
+
+@pytest.fixture(scope="module")
+def drag_study(tmp_path_factory) -> Path:
+    """The drag study; exit code 1 because c = 12 m/s² is infeasible."""
+    return _study(tmp_path_factory, DRAG, 1)
+
+
+@pytest.fixture(scope="module")
+def frictionless_study(tmp_path_factory) -> Path:
+    return _study(tmp_path_factory, FRICTIONLESS, 0)
+
+
+def drawn(folder: Path, job: tuple[str, str | None]):
+    """The figure of ``job`` as saved, drawn on an Agg canvas; returns it and the renderer."""
+    with matplotlib.rc_context(plotting.STYLE):
+        figure = plotting.build_figure(folder, job)
+        FigureCanvasAgg(figure)
+        figure.canvas.draw()
+    return figure, figure.canvas.get_renderer()
+
+
+def hidden_tick_labels(figure) -> set[int]:
+    """Ids of the tick labels outside their axis's view (matplotlib does not draw them)."""
+    hidden = set()
+    for axes in figure.axes:
+        for axis in (axes.xaxis, axes.yaxis):
+            low, high = sorted(axis.get_view_interval())
+            margin = 1e-9 * (high - low)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                if not low - margin <= tick.get_loc() <= high + margin:
+                    hidden.update({id(tick.label1), id(tick.label2)})
+    return hidden
+
+
+def texts_off_canvas(figure, renderer) -> list[tuple[str, tuple]]:
+    """Every drawn, non-empty text whose window extent leaves the figure's bounding box."""
+    box, hidden = figure.bbox, hidden_tick_labels(figure)
+    cut = []
+    for text in figure.findobj(Text):
+        if not text.get_visible() or not text.get_text().strip() or id(text) in hidden:
+            continue
+        extent = text.get_window_extent(renderer)
+        if (
+            extent.x0 < box.x0 - OVERHANG
+            or extent.y0 < box.y0 - OVERHANG
+            or extent.x1 > box.x1 + OVERHANG
+            or extent.y1 > box.y1 + OVERHANG
+        ):
+            cut.append((text.get_text(), extent.bounds))
+    return cut
+
+
+def jobs_of(folder: Path) -> list[tuple[str, str | None]]:
+    return plotting.figure_jobs(ResultsFolder(folder), list(FIGURES))
+
+
+def legend_texts(axes) -> list[str]:
+    return [t.get_text() for t in axes.get_legend().get_texts()]
+
+
+def test_the_studies_support_every_figure(drag_study, frictionless_study):
+    assert jobs_of(drag_study) == [
+        ("paths", "constant"),
+        ("paths", "quadratic"),
+        ("paths_all", None),
+        ("direct_vs_indirect", "constant"),
+        ("direct_vs_indirect", "quadratic"),
+        ("trends", None),
+        ("multiplier", "constant"),
+        ("multiplier", "quadratic"),
+    ]
+    assert jobs_of(frictionless_study) == [("paths", "none"), ("trends", None)]
+
+
+@pytest.mark.parametrize("study", ["drag_study", "frictionless_study"])
+def test_no_text_leaves_the_canvas(study, request):
+    folder = request.getfixturevalue(study)
+    for job in jobs_of(folder):
+        figure, renderer = drawn(folder, job)
+        assert texts_off_canvas(figure, renderer) == [], job
+
+
+def test_the_cut_title_of_the_old_multiplier_figure_is_caught(drag_study):
+    """The former title of ``multiplier_quadratic``, laid out again: it overruns the right edge."""
+    figure, renderer = drawn(drag_study, ("multiplier", "quadratic"))
+    title = "Multiplier λ: indirect against the collocation estimate −p_v/v, quadratic drag"
+    figure.axes[0].set_title(f"{title} (r = c v²)")
+    figure.tight_layout(pad=0.4)
+    figure.canvas.draw()
+    cut = texts_off_canvas(figure, renderer)
+    assert [text for text, _ in cut] == [f"{title} (r = c v²)"]
+    left, _, width, _ = cut[0][1]
+    assert left + width > figure.bbox.x1
+
+
+@pytest.mark.parametrize(
+    "values, unit, expected",
+    [
+        ([4.2e-6, -1e-7], "m", (1e6, "µm")),
+        ([3.4e-3], "m", (1e3, "mm")),
+        ([0.5, 2.0], "m", (1.0, "m")),
+        ([7e-11], "m", (1e9, "nm")),
+        ([2.7e-4, 0.0], "s³/m²", (1e6, "10⁻⁶ s³/m²")),
+        ([7.5e-13], "s³/m²", (1e15, "10⁻¹⁵ s³/m²")),
+        ([1.25e-4], "1/m", (1e6, "10⁻⁶ 1/m")),
+        ([5.0], "m/s²", (1.0, "m/s²")),
+        ([0.0], "m", (1.0, "m")),
+    ],
+)
+def test_fitting_unit(values, unit, expected):
+    factor, label = plotting.fitting_unit(np.array(values), unit)
+    assert factor == pytest.approx(expected[0]) and label == expected[1]
+    assert np.max(np.abs(values)) * factor < 1000.0
+
+
+@pytest.mark.parametrize(("kind", "unit"), [("direct_vs_indirect", "µm"), ("multiplier", "10⁻")])
+def test_difference_panels_use_a_unit_that_fits(drag_study, kind, unit):
+    figure, _ = drawn(drag_study, (kind, "constant"))
+    top, bottom = figure.axes
+    assert unit in bottom.get_ylabel()
+    for axes in (top, bottom):
+        assert axes.yaxis.get_offset_text().get_text() == ""
+    largest = max(np.max(np.abs(line.get_ydata())) for line in bottom.get_lines())
+    assert 1.0 <= largest < 1000.0
+    assert bottom.texts[0].get_text() == "collocation − indirect"
+
+
+def test_small_coefficients_are_drawn_above_large_ones(drag_study):
+    figure, _ = drawn(drag_study, ("direct_vs_indirect", "constant"))
+    bottom = figure.axes[1]
+    colours = [tuple(line.get_color()) for line in bottom.get_lines()]
+    orders = [line.get_zorder() for line in bottom.get_lines()]
+    assert len(colours) == 2  # c = 1 and c = 5; c = 12 is infeasible
+    assert orders[0] > orders[1]  # c = 1 above c = 5
+
+
+def test_paths_explain_their_marks_and_their_scale(drag_study):
+    figure, _ = drawn(drag_study, ("paths", "constant"))
+    axes = figure.axes[0]
+    assert legend_texts(axes) == [
+        "c = 1 m/s²",
+        "c = 5 m/s²",
+        "no drag (cycloid)",
+        "P0, P1",
+        "lowest point",
+    ]
+    stated = int(re.search(r"vertical exaggeration ×(\d+)", axes.get_ylabel()).group(1))
+    box = axes.get_window_extent()
+    (x0, x1), (y0, y1) = axes.get_xlim(), axes.get_ylim()
+    actual = ((x1 - x0) / box.width) / ((y1 - y0) / box.height)
+    assert stated == round(actual) and stated > 5
+
+
+def test_trends_mark_the_infeasible_coefficient_and_do_not_join_few_points(drag_study):
+    figure, _ = drawn(drag_study, ("trends", None))
+    constant = figure.axes[0]  # top left: minimum time of constant drag
+    assert "infeasible (energy bound)" in legend_texts(constant)
+    verticals = [line for line in constant.get_lines() if line.get_linestyle() == "--"]
+    assert [line.get_xdata()[0] for line in verticals] == [INFEASIBLE_C]
+    assert constant.get_xlim()[1] > INFEASIBLE_C
+    for line in constant.get_lines():
+        if line.get_label() in ("collocation", "indirect"):
+            assert line.get_linestyle() == "None" and len(line.get_xdata()) == 2
+    assert figure.axes[-1].get_xlabel() == "c (10⁻⁶ 1/m)"
+
+
+def test_frictionless_paths_show_every_method_and_its_error(frictionless_study):
+    figure, _ = drawn(frictionless_study, ("paths", "none"))
+    top, bottom = figure.axes
+    labels = legend_texts(top)
+    assert labels[0].startswith("collocation, T = 9.90451835")
+    assert labels[1].startswith("multiple_shooting, T = 9.90451835")
+    assert labels[2] == "cycloid (closed form), T = 9.9045183580 s"
+    assert legend_texts(bottom) == ["collocation", "multiple_shooting"]
+    assert bottom.get_ylabel() == "y − y_cycloid (µm)"
+    errors = [np.max(np.abs(line.get_ydata())) for line in bottom.get_lines()]
+    assert all(0.1 < e < 1000.0 for e in errors)
+
+
+def test_captions_name_the_law():
+    assert plotting.caption("paths_quadratic").startswith("Minimum-time paths")
+    assert "quadratic drag (r = c v²)" in plotting.caption("paths_quadratic")
+    assert "linear drag (r = c v)" in plotting.caption("direct_vs_indirect_linear")
+    assert "λ = −p_v/v" in plotting.caption("multiplier_constant")
+    assert "infeasible" in plotting.caption("trends")
+    assert "cycloid" in plotting.caption("paths_none")
+    assert plotting.caption("something_else") == "something_else"
