@@ -1,4 +1,10 @@
-"""Tables for the terminal and ``report.md``, with trends stated from the computed numbers."""
+"""Tables for the terminal and ``report.md``, with trends stated from the computed numbers.
+
+Every column of a table has one fixed precision, chosen for what the numbers can say: final
+times to 1e-10 s (the methods agree to about 1e-10 relative), heights and speeds to 1 mm and
+1 mm/s, the abscissa of the lowest point to 0.1 m (the path is flat there: on the paper's data the
+methods place it up to 6 cm apart).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from brach_ocp.api import solve
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.results import ResultsFolder, atomic_write
 
@@ -19,6 +26,43 @@ PAPER_TROUGH = {"constant": "deepens", "linear": "deepens", "quadratic": "rises"
 #: Changes below this (relative to the quantity) count as "no change" when stating a trend.
 TREND_TOLERANCE = 1e-9
 
+#: Units of ``c`` per drag law (32)-(34).
+C_UNITS = {"none": "", "constant": "m/s²", "linear": "1/s", "quadratic": "1/m"}
+#: Units of the columns of ``summary.csv`` (agreement columns ``<metric>_vs_<method>`` by
+#: metric) and of ``trajectories/*.csv``; "1" is a dimensionless ratio, "—" not a quantity.
+COLUMN_UNITS = {
+    "case": "—",
+    "drag": "—",
+    "c": "m/s², 1/s or 1/m (constant, linear, quadratic)",
+    "method": "—",
+    "status": "—",
+    "success": "—",
+    "final_time": "s",
+    "lowest_x": "m",
+    "lowest_y": "m",
+    "final_speed": "m/s",
+    "iterations": "—",
+    "wall_time": "s",
+    "message": "—",
+    "warm_start": "—",
+    "first_integral_drift": "1",
+    "trajectory": "—",
+    "dt_rel": "1",
+    "max_dy": "m",
+    "max_dv": "m/s",
+    "max_dlam": "s³/m²",
+    "max_dlam_rel": "1",
+    "x": "m",
+    "y": "m",
+    "slope": "1",
+    "v": "m/s",
+    "t": "s",
+    "lam": "s³/m²",
+}
+#: Columns of ``trajectories/*.csv`` (``lam`` only for the methods that estimate ``λ``).
+TRAJECTORY_COLUMNS = ("x", "y", "slope", "v", "t", "lam")
+#: The method column's name for the closed-form reference row of :func:`cycloid_row`.
+CYCLOID = "cycloid (closed form)"
 _METHOD_HEADERS = (
     "method",
     "status",
@@ -29,6 +73,7 @@ _METHOD_HEADERS = (
     "iterations",
     "wall time (ms)",
 )
+_DRIFT_HEADER = "first-integral drift"
 _PAIR_HEADERS = (
     "pair",
     "|Δt|/t",
@@ -39,14 +84,30 @@ _PAIR_HEADERS = (
 )
 
 
-def _number(value: Any, digits: int = 6) -> str:
-    if isinstance(value, float) and math.isnan(value):
+def _fixed(value: Any, decimals: int) -> str:
+    """``value`` with ``decimals`` decimals; "—" for NaN or a missing value."""
+    if not isinstance(value, (int, float)) or math.isnan(value):
         return "—"
-    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+    return f"{value:.{decimals}f}"
 
 
-def _small(value: float) -> str:
-    return "—" if math.isnan(value) else f"{value:.2e}"
+def _small(value: Any) -> str:
+    if not isinstance(value, (int, float)) or math.isnan(value):
+        return "—"
+    return f"{value:.2e}"
+
+
+def coefficient(law: str, c: float) -> str:
+    """``c`` with its unit: ``1 m/s²``, ``0.01 1/s``, ``2.5e-5 1/m``."""
+    return f"{_plain_number(c)} {C_UNITS.get(law, '')}".rstrip()
+
+
+def _plain_number(c: float) -> str:
+    """``c`` in its shortest form, with an exponent (``2.5e-5``) below 1e-3."""
+    if c != 0 and abs(c) < 1e-3:
+        mantissa, exponent = f"{c:e}".split("e")
+        return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+    return f"{c:g}"
 
 
 def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -67,9 +128,13 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in rows)])
 
 
-def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A GitHub-flavoured Markdown table."""
-    numeric = [k > 0 and all(_looks_numeric(r[k]) for r in rows) for k in range(len(headers))]
+def markdown_table(
+    headers: Sequence[str], rows: Sequence[Sequence[str]], align: bool = True
+) -> str:
+    """A GitHub-flavoured Markdown table; numeric columns right-aligned unless not ``align``."""
+    numeric = [
+        align and k > 0 and all(_looks_numeric(r[k]) for r in rows) for k in range(len(headers))
+    ]
     rule = ["---:" if num else "---" for num in numeric]
     body = [headers, rule, *rows]
     return "\n".join("| " + " | ".join(cell.replace("|", "\\|") for cell in r) + " |" for r in body)
@@ -86,25 +151,50 @@ def _looks_numeric(text: str) -> bool:
 def method_table_rows(
     rows: Sequence[dict[str, Any]], with_case: bool = False
 ) -> tuple[list[str], list[list[str]]]:
-    """Headers and cells of the per-method table (``with_case`` adds drag and c)."""
+    """Headers and cells of the per-method table (``with_case`` adds drag and c).
+
+    A column of the first-integral drift (relative, of ``C`` and ``H``) is added when a row
+    has one.
+    """
+    drift = any(math.isfinite(r.get("first_integral_drift", math.nan)) for r in rows)
     headers = (["drag", "c"] if with_case else []) + list(_METHOD_HEADERS)
+    headers += [_DRIFT_HEADER] if drift else []
     cells = []
     for r in rows:
-        lead = [r["drag"], _number(r["c"])] if with_case else []
+        lead = [r["drag"], coefficient(r["drag"], r["c"])] if with_case else []
         cells.append(
             [
                 *lead,
                 r["method"],
                 r["status"],
-                _number(r["final_time"], 12),
-                _number(r["lowest_x"], 7),
-                _number(r["lowest_y"], 9),
-                _number(r["final_speed"], 8),
+                _fixed(r["final_time"], 10),
+                _fixed(r["lowest_x"], 1),
+                _fixed(r["lowest_y"], 3),
+                _fixed(r["final_speed"], 3),
                 str(r["iterations"]),
-                _number(r["wall_time"] * 1000.0, 3),
+                _fixed(r["wall_time"] * 1000.0, 1),
+                *([_small(r.get("first_integral_drift", math.nan))] if drift else []),
             ]
         )
     return headers, cells
+
+
+def cycloid_row(problem: Problem) -> dict[str, Any]:
+    """The frictionless reference as a table row: the closed-form cycloid of ``problem``."""
+    exact = solve(problem.with_(drag="none", c=0.0), "analytic")
+    low_x, low_y = exact.lowest_point
+    return {
+        "drag": "none",
+        "c": 0.0,
+        "method": CYCLOID,
+        "status": str(exact.status),
+        "final_time": exact.final_time,
+        "lowest_x": low_x,
+        "lowest_y": low_y,
+        "final_speed": exact.final_speed,
+        "iterations": "—",
+        "wall_time": math.nan,
+    }
 
 
 def pair_table_rows(
@@ -114,7 +204,7 @@ def pair_table_rows(
     headers = (["drag", "c"] if with_case else []) + list(_PAIR_HEADERS)
     cells = []
     for p in pairs:
-        lead = [p["drag"], _number(p["c"])] if with_case else []
+        lead = [p["drag"], coefficient(p["drag"], p["c"])] if with_case else []
         metrics = [_small(p[m]) for m in ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel")]
         cells.append([*lead, f"{p['a']} vs {p['b']}", *metrics])
     return headers, cells
@@ -173,8 +263,8 @@ def trough_statement(law: str, rows: Sequence[dict[str, Any]], method: str) -> s
     points = sorted((r["c"], r["lowest_y"]) for r in rows if r["success"])
     if len(points) < 2:
         return f"{law}: fewer than two solved coefficients ({method}); no trend to state."
-    c, lows = [p[0] for p in points], [p[1] for p in points]
-    span = f"lowest y {lows[0]:.1f} → {lows[-1]:.1f} m for c = {c[0]:g} → {c[-1]:g}, {method}"
+    c, lows = [_plain_number(p[0]) for p in points], [p[1] for p in points]
+    span = f"lowest y {lows[0]:.1f} → {lows[-1]:.1f} m for c = {c[0]} → {c[-1]}, {method}"
     direction = _TROUGH_WORDS.get(trend(lows))
     turn = _turn(lows) if direction is None and len(lows) > 2 else None
     if direction is not None:
@@ -183,7 +273,7 @@ def trough_statement(law: str, rows: Sequence[dict[str, Any]], method: str) -> s
         first = _TROUGH_WORDS[trend(lows[: turn + 1])]
         second = _TROUGH_WORDS[trend(lows[turn:])]
         text = (
-            f"{law}: the trough {first} as c increases up to c = {c[turn]:g} (lowest y "
+            f"{law}: the trough {first} as c increases up to c = {c[turn]} (lowest y "
             f"{lows[turn]:.1f} m), then {second} ({span})"
         )
         direction = first
@@ -197,7 +287,7 @@ def trough_statement(law: str, rows: Sequence[dict[str, Any]], method: str) -> s
         if claim != direction:
             text += f". The paper states that it {claim}: our numbers differ"
         elif turn is not None:
-            text += f". The paper states that it {claim}, which holds up to c = {c[turn]:g}"
+            text += f". The paper states that it {claim}, which holds up to c = {c[turn]}"
         else:
             text += ". The paper states the same"
     return text + "."
@@ -211,21 +301,35 @@ def quantity_statement(
     if len(points) < 2:
         return None
     values = [v for _, v in points]
-    return f"{label} {trend(values)} with c ({values[0]:.6g} → {values[-1]:.6g} {unit})"
+    return f"{label} {trend(values)} with c ({values[0]:.3f} → {values[-1]:.3f} {unit})"
 
 
 def write_report(
     folder: ResultsFolder, rows: list[dict[str, Any]], figures: Sequence[Path]
 ) -> Path:
-    """Write ``report.md``: problem, results, agreement, trends stated from the data, figures."""
+    """Write ``report.md``: problem, results, agreement, trends stated from the data, figures
+    with captions, and the units of the data files."""
     config = folder.resolved_config()
+    sections = [
+        _heading(folder, config, rows),
+        _results(config, rows),
+        _agreement(config, rows),
+        _trends(config, rows),
+        _failures(rows),
+        _figures(figures),
+        _data_files(folder, rows),
+    ]
+    text = "\n".join(line for section in sections for line in section)
+    atomic_write(folder.report_md, text)
+    return folder.report_md
+
+
+def _heading(folder: ResultsFolder, config: dict, rows: list[dict[str, Any]]) -> list[str]:
     versions = json.loads(folder.versions_json.read_text())
     run = json.loads(folder.run_json.read_text())
-    methods = list(config["methods"])
-    laws = list(dict.fromkeys(s["drag"] for s in config["sweeps"]))
     p = config["problem"]
     energy = Problem(**p).energy_height
-    lines = [
+    return [
         f"# {config['title']}",
         "",
         f"Config `{run['config_file']}` (resolved: `config.resolved.yaml`, hash "
@@ -234,26 +338,57 @@ def write_report(
         "",
         f"Problem: from P0 = ({p['x0']:g}, {p['y0']:g}) m at v0 = {p['v0']:g} m/s to "
         f"P1 = ({p['x1']:g}, {p['y1']:g}) m, g = {p['g']:g} m/s², energy height "
-        f"e = {energy:.6g} m. Methods: {', '.join(methods)}. "
+        f"e = {energy:.3f} m. Methods: {', '.join(config['methods'])}. "
         f"{len(rows)} cases, {sum(not r['success'] for r in rows)} failed.",
         "",
-        "## Results",
+    ]
+
+
+def _results(config: dict, rows: list[dict[str, Any]]) -> list[str]:
+    """The per-method table, led by the closed-form cycloid unless the study solved it."""
+    solved = any(r["method"] == "analytic" for r in rows)
+    reference = [] if solved else [cycloid_row(Problem(**config["problem"]))]
+    lines = ["## Results", "", markdown_table(*method_table_rows(reference + rows, True)), ""]
+    if reference:
+        lines += [
+            f"The `{CYCLOID}` row is the frictionless reference, the cycloid of the paper's "
+            "section 2 between the same points (not a case of the study).",
+        ]
+    lines += [
+        "The lowest point is where the slope of the sampled path changes sign. Its abscissa "
+        "is given to 0.1 m only: the path is flat there, so that heights that agree to a "
+        "micrometre still place it a few centimetres apart from one method to another.",
+    ]
+    if any(math.isfinite(r.get("first_integral_drift", math.nan)) for r in rows):
+        lines += [
+            f"The {_DRIFT_HEADER} is the largest change of the first integrals `C` and `H` "
+            "along the path, relative to their size (`docs/model.md`); only the indirect "
+            "method has it.",
+        ]
+    return [*lines, ""]
+
+
+def _agreement(config: dict, rows: list[dict[str, Any]]) -> list[str]:
+    pairs = pairs_of_rows(rows, config.get("compare", []))
+    if not pairs:
+        return []
+    return [
+        "## Agreement between methods",
         "",
-        markdown_table(*method_table_rows(rows, with_case=True)),
+        "Differences over x on a common grid (see `brach_ocp.studies.compare`).",
+        "",
+        markdown_table(*pair_table_rows(pairs, with_case=True)),
         "",
     ]
-    pairs = pairs_of_rows(rows, config.get("compare", []))
-    if pairs:
-        lines += [
-            "## Agreement between methods",
-            "",
-            "Differences over x on a common grid (see `brach_ocp.studies.compare`).",
-            "",
-            markdown_table(*pair_table_rows(pairs, with_case=True)),
-            "",
-        ]
-    lines += ["## Trends with the drag coefficient", ""]
+
+
+def _trends(config: dict, rows: list[dict[str, Any]]) -> list[str]:
+    methods = list(config["methods"])
     primary = next((m for m in methods if m != "analytic"), methods[0])
+    laws = [law for law in dict.fromkeys(s["drag"] for s in config["sweeps"]) if law != "none"]
+    if not laws:
+        return []
+    lines = ["## Trends with the drag coefficient", ""]
     for law in laws:
         law_rows = [r for r in rows if r["drag"] == law and r["method"] == primary]
         lines.append(f"- {trough_statement(law, law_rows, primary)}")
@@ -263,22 +398,66 @@ def write_report(
         ]
         if all(others):
             lines.append(f"  {others[0]}; {others[1]}.")
-    lines.append("")
+    units = ", ".join(f"{C_UNITS[law]} ({law})" for law in laws if C_UNITS.get(law))
+    return [*lines, "", f"c in {units}." if units else "", ""]
+
+
+def _failures(rows: list[dict[str, Any]]) -> list[str]:
     failed = [r for r in rows if not r["success"]]
-    if failed:
-        lines += ["## Failed cases", ""]
-        lines += [f"- `{r['case']}` ({r['status']}): {r['message']}" for r in failed]
-        lines.append("")
+    if not failed:
+        return []
+    lines = ["## Failed cases", ""]
+    lines += [f"- `{r['case']}` ({r['status']}): {r['message']}" for r in failed]
+    return [*lines, ""]
+
+
+def _figures(figures: Sequence[Path]) -> list[str]:
+    """Each PNG with a numbered caption and a link to its PDF."""
+    from brach_ocp.plotting import caption
+
     pngs = [f for f in figures if f.suffix == ".png"]
-    if pngs:
-        lines += ["## Figures", ""]
-        for png in pngs:
-            lines += [
-                f"![{png.stem}](figures/{png.name})",
-                "",
-                f"[{png.stem}.pdf](figures/{png.stem}.pdf)",
-                "",
-            ]
-    text = "\n".join(lines)
-    atomic_write(folder.report_md, text)
-    return folder.report_md
+    if not pngs:
+        return []
+    lines = ["## Figures", ""]
+    for number, png in enumerate(pngs, start=1):
+        lines += [
+            f"![{png.stem}](figures/{png.name})",
+            "",
+            f"**Figure {number}** (`{png.stem}`, [PDF](figures/{png.stem}.pdf)). "
+            f"{caption(png.stem)}",
+            "",
+        ]
+    return lines
+
+
+def _data_files(folder: ResultsFolder, rows: list[dict[str, Any]]) -> list[str]:
+    """The units of every column of ``summary.csv`` and ``trajectories/*.csv``."""
+    header = folder.summary_csv.read_text(encoding="utf-8").split("\n", 1)[0].split(",")
+    plain = [c for c in header if "_vs_" not in c]
+    metrics = list(dict.fromkeys(c.split("_vs_")[0] for c in header if "_vs_" in c))
+    lines = [
+        "## Data files and their units",
+        "",
+        "`summary.csv`, a row per case and method (its headers, then the unit of each):",
+        "",
+        markdown_table(plain, [[COLUMN_UNITS.get(c, "—") for c in plain]], align=False),
+        "",
+    ]
+    if metrics:
+        lines += [
+            "Its agreement columns `<metric>_vs_<other>` compare the row's method with "
+            "`<other>` (headers without the suffix, then units):",
+            "",
+            markdown_table(metrics, [[COLUMN_UNITS.get(c, "—") for c in metrics]], align=False),
+            "",
+        ]
+    lines += [
+        "`trajectories/<case>.csv`, the path sampled along x (`lam` is the multiplier λ, "
+        "present for every method but the spline method, which has no multipliers):",
+        "",
+        markdown_table(
+            TRAJECTORY_COLUMNS, [[COLUMN_UNITS[c] for c in TRAJECTORY_COLUMNS]], align=False
+        ),
+        "",
+    ]
+    return lines
