@@ -30,10 +30,9 @@ from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.compare import Track, common_grid
 from brach_ocp.studies.config import DIRECT_METHODS
+from brach_ocp.studies.report import C_UNITS, coefficient
 from brach_ocp.studies.results import ResultsFolder
 
-#: Units of ``c`` per drag law (32)-(34).
-UNITS = {"none": "", "constant": "m/s²", "linear": "1/s", "quadratic": "1/m"}
 #: The law's formula for titles.
 FORMULAS = {"none": "r = 0", "constant": "r = c", "linear": "r = c v", "quadratic": "r = c v²"}
 #: At most this many coefficients get a path in one figure (evenly chosen).
@@ -237,7 +236,7 @@ class _Figures:
 def _label(law: str, c: float, method: str) -> str:
     if law == "none":
         return method
-    return f"c = {c:g} {UNITS.get(law, '')}".rstrip()
+    return f"c = {coefficient(law, c)}"
 
 
 def _law_title(law: str) -> str:
@@ -321,14 +320,16 @@ def _all_paths(plt, data: StudyData, law: None = None):
 def _draw_paths(plt, axes, data: StudyData, law: str, markers: bool) -> None:
     """The paths of ``law`` for each coefficient, their troughs and the cycloid, on ``axes``.
 
-    ``markers`` adds the end points, troughs and cycloid to the legend.
+    ``markers`` adds the end points, troughs and cycloid to the legend. Smaller coefficients
+    are drawn above larger ones.
     """
     rows = _subset(data.rows_of(law, data.primary))
-    for row, colour in zip(rows, _colours(plt, len(rows)), strict=True):
+    for k, (row, colour) in enumerate(zip(rows, _colours(plt, len(rows)), strict=True)):
         track = data.track(row)
         if track is not None:
-            axes.plot(track.x, track.y, color=colour, label=_label(law, row["c"], data.primary))
-            axes.plot(row["lowest_x"], row["lowest_y"], color=colour, **_TROUGH)
+            style = {"color": colour, "zorder": _above(len(rows), k)}
+            axes.plot(track.x, track.y, **style, label=_label(law, row["c"], data.primary))
+            axes.plot(row["lowest_x"], row["lowest_y"], **style, **_TROUGH)
     legend = "no drag (cycloid)" if markers else None
     _reference_paths(axes, data.frictionless(), legend, troughs=markers)
     axes.legend(loc="upper center", frameon=False)
@@ -472,7 +473,7 @@ def _trends(plt, data: StudyData, law: None = None):
     }
     for column, name in enumerate(laws):
         every = [r["c"] for r in data.rows if r["drag"] == name]
-        factor, unit = fitting_unit(np.array(every or [0.0]), UNITS.get(name, ""))
+        factor, unit = fitting_unit(np.array(every or [0.0]), C_UNITS.get(name, ""))
         _trend_column(axes[:, column], data, name, (problem.y0, factor))
         for panel, (key, label) in zip(axes[:, column], _QUANTITIES, strict=True):
             panel.axhline(reference[key], **_REFERENCE, label="no drag")

@@ -1,7 +1,7 @@
 # Dense sweeps for the trends of the minimum time, the trough depth and the final speed
 # against the drag coefficient (collocation only, warm-started along each law's sweep).
 # The upper ends give an initial drag deceleration r(v0) of 8 m/s^2; constant drag becomes
-# infeasible at c = 10 m/s^2 for these data (the energy bound of model.md).
+# infeasible at c = 10 m/s^2 for these data (the energy bound of docs/model.md).
 title: "Trends against the drag coefficient"
 problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81}
 sweeps:

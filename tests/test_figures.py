@@ -181,13 +181,15 @@ def test_difference_panels_use_a_unit_that_fits(drag_study, kind, unit):
     assert bottom.texts[0].get_text() == "collocation − indirect"
 
 
-def test_small_coefficients_are_drawn_above_large_ones(drag_study):
-    figure, _ = drawn(drag_study, ("direct_vs_indirect", "constant"))
-    bottom = figure.axes[1]
-    colours = [tuple(line.get_color()) for line in bottom.get_lines()]
-    orders = [line.get_zorder() for line in bottom.get_lines()]
-    assert len(colours) == 2  # c = 1 and c = 5; c = 12 is infeasible
-    assert orders[0] > orders[1]  # c = 1 above c = 5
+@pytest.mark.parametrize("job", [("direct_vs_indirect", "constant"), ("paths", "constant")])
+def test_small_coefficients_are_drawn_above_large_ones(drag_study, job):
+    figure, _ = drawn(drag_study, job)
+    axes = figure.axes[-1]  # the difference panel, or the only one
+    curves = [line for line in axes.get_lines() if len(line.get_xdata()) > 2]
+    if job[0] == "paths":
+        curves = [line for line in curves if line.get_label().startswith("c = ")]
+    assert len(curves) == 2  # c = 1 and c = 5; c = 12 is infeasible
+    assert curves[0].get_zorder() > curves[1].get_zorder()  # c = 1 above c = 5
 
 
 def test_paths_explain_their_marks_and_their_scale(drag_study):
