@@ -140,9 +140,21 @@ def figure_jobs(folder: ResultsFolder, figures: Sequence[str]) -> list[tuple[str
 
 
 def build_figure(folder: str | Path, job: tuple[str, str | None]):
-    """One job of :func:`figure_jobs` as a laid-out :class:`matplotlib.figure.Figure`.
+    """One job of :func:`figure_jobs` as a laid-out figure, not saved.
 
     Call it inside ``matplotlib.rc_context(STYLE)`` for the saved look.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A finished results folder.
+    job : tuple of (str, str or None)
+        The figure kind and drag law, as :func:`figure_jobs` gives them.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, laid out (texts placed as they will be saved).
     """
     plt = _Figures()
     kind, law = job
@@ -172,7 +184,18 @@ def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
 
 
 def caption(name: str) -> str:
-    """A caption for the figure file stem ``name`` (``paths_linear``, ``trends``, ...)."""
+    """A caption for a figure of this module.
+
+    Parameters
+    ----------
+    name : str
+        The figure's file stem: ``paths_linear``, ``paths_all``, ``trends``, ...
+
+    Returns
+    -------
+    str
+        One or two sentences saying what is drawn; ``name`` itself for an unknown figure.
+    """
     if name in _CAPTIONS:
         return _CAPTIONS[name]
     kind = next((k for k in _CAPTIONS if name.startswith(f"{k}_")), None)
@@ -263,10 +286,21 @@ def _power(exponent: int) -> str:
 
 
 def fitting_unit(values: np.ndarray, unit: str) -> tuple[float, str]:
-    """The factor and unit label that bring ``values`` to between 1 and 1000 in size.
+    """The factor and unit label that bring the largest of ``values`` to [1, 1000).
 
-    Lengths in ``m`` take an SI prefix (mm, µm, nm); other units a power of ten
-    (``10⁻¹³ s³/m²``). Returns ``(factor, label)``: plot ``values * factor`` against ``label``.
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The values to plot (non-finite ones are ignored).
+    unit : str
+        Their unit. Lengths in ``m`` take an SI prefix (mm, µm, nm); other units a power of
+        ten that is a multiple of 3 (``10⁻¹⁵ s³/m²``).
+
+    Returns
+    -------
+    tuple of (float, str)
+        ``(factor, label)``: plot ``values * factor`` against the unit ``label``. All-zero
+        values give ``(1.0, unit)``.
     """
     finite = np.abs(np.asarray(values, dtype=float))
     finite = finite[np.isfinite(finite)]
@@ -365,7 +399,7 @@ def _frictionless(plt, data: StudyData):
         bottom.plot(track.x, error * factor, color=f"C{k}", label=row["method"])
     legend = f"cycloid (closed form), T = {cycloid.final_time:.10f} s"
     _reference_paths(top, problem, legend, troughs=False)
-    top.set(xlabel="", title="Paths without drag: the direct methods against the cycloid")
+    top.set(xlabel="", title="Paths without drag: each method against the cycloid")
     top.legend(loc="upper center", frameon=False)
     bottom.set(xlabel="horizontal distance x (m)", ylabel=f"y − y_cycloid ({unit})")
     bottom.legend(loc="best", frameon=False)

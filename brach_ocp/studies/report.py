@@ -98,7 +98,20 @@ def _small(value: Any) -> str:
 
 
 def coefficient(law: str, c: float) -> str:
-    """``c`` with its unit: ``1 m/s²``, ``0.01 1/s``, ``2.5e-5 1/m``."""
+    """A drag coefficient as written in tables and legends.
+
+    Parameters
+    ----------
+    law : str
+        The drag law, which gives the unit (:data:`C_UNITS`).
+    c : float
+        The coefficient.
+
+    Returns
+    -------
+    str
+        ``1 m/s²``, ``0.01 1/s``, ``2.5e-5 1/m`` (an exponent below 1e-3); ``0`` without drag.
+    """
     return f"{_plain_number(c)} {C_UNITS.get(law, '')}".rstrip()
 
 
@@ -131,7 +144,22 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 def markdown_table(
     headers: Sequence[str], rows: Sequence[Sequence[str]], align: bool = True
 ) -> str:
-    """A GitHub-flavoured Markdown table; numeric columns right-aligned unless not ``align``."""
+    """A GitHub-flavoured Markdown table.
+
+    Parameters
+    ----------
+    headers : sequence of str
+        The header cells.
+    rows : sequence of sequence of str
+        The body cells.
+    align : bool
+        Right-align the columns (after the first) whose cells are all numbers.
+
+    Returns
+    -------
+    str
+        The table, one line per row, with ``|`` in cells escaped.
+    """
     numeric = [
         align and k > 0 and all(_looks_numeric(r[k]) for r in rows) for k in range(len(headers))
     ]
@@ -180,7 +208,19 @@ def method_table_rows(
 
 
 def cycloid_row(problem: Problem) -> dict[str, Any]:
-    """The frictionless reference as a table row: the closed-form cycloid of ``problem``."""
+    """The frictionless reference as a row of the per-method table.
+
+    Parameters
+    ----------
+    problem : Problem
+        The study's problem; its drag is ignored.
+
+    Returns
+    -------
+    dict
+        The fields :func:`method_table_rows` reads, for the closed-form cycloid between the
+        same points (method :data:`CYCLOID`).
+    """
     exact = solve(problem.with_(drag="none", c=0.0), "analytic")
     low_x, low_y = exact.lowest_point
     return {
