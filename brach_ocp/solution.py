@@ -91,6 +91,10 @@ class Solution:
         method provides it.
     stats : dict
         Solver statistics: ``iterations``, ``wall_time`` (s), solver return status, options.
+    samples : dict
+        Named columns of the path for any model (:class:`~brach_ocp.model.ocp_problem.
+        OcpProblem`): the independent variable, every state and control by its name, and the
+        costates as ``lambda_<state>`` where the method provides them.
     warm_start : WarmStart or None
         The primal-dual point of the built NLP that produced it, for a warm start of the same
         transcription (same model object, form and grid).
@@ -111,6 +115,7 @@ class Solution:
     lam: np.ndarray | None = None
     stats: dict[str, Any] = field(default_factory=dict)
     extras: dict[str, Any] = field(default_factory=dict)
+    samples: dict[str, np.ndarray] = field(default_factory=dict)
     warm_start: WarmStart | None = None
 
     @property
