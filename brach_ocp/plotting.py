@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 
 from brach_ocp.api import solve
+from brach_ocp.methods.base import get_method
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.compare import Track, common_grid
-from brach_ocp.studies.config import DIRECT_METHODS
 from brach_ocp.studies.report import C_UNITS, coefficient
 from brach_ocp.studies.results import ResultsFolder
 
@@ -82,7 +82,7 @@ class StudyData:
         self.problem = config["problem"]
         self.methods = list(config["methods"])
         self.laws = list(dict.fromkeys(sweep["drag"] for sweep in config["sweeps"]))
-        direct = [m for m in self.methods if m in DIRECT_METHODS]
+        direct = [m for m in self.methods if get_method(m).capabilities.kind == "direct"]
         self.direct = direct[0] if direct else None
         self.primary = self.direct or self.methods[0]
 
@@ -386,7 +386,8 @@ def _frictionless(plt, data: StudyData):
     figure, (top, bottom) = _two_panels(plt)
     problem = data.frictionless()
     cycloid = solve_cycloid(problem)
-    rows = [row for m in data.methods if m != "analytic" for row in data.rows_of("none", m)]
+    solvers = [m for m in data.methods if get_method(m).capabilities.kind != "closed_form"]
+    rows = [row for m in solvers for row in data.rows_of("none", m)]
     tracks = [(row, data.track(row)) for row in rows]
     tracks = [(row, track) for row, track in tracks if track is not None]
     errors = [track.y - cycloid.sample(track.x)["y"] for _, track in tracks]

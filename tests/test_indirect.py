@@ -208,7 +208,7 @@ def test_newton_out_of_iterations_reports_its_residual():
 
 def test_zero_initial_speed_is_reported_not_raised():
     solution = bo.solve(bo.Problem.benchmark(), "indirect")
-    assert solution.status is bo.Status.VERTICAL_TANGENT
+    assert solution.status is bo.Status.UNSUPPORTED
     assert re.search(r"needs v0 > 0", solution.message)
 
 

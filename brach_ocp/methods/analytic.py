@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brach_ocp.methods.base import register
+from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.problem import Problem
@@ -32,6 +32,7 @@ class Analytic:
 
     name = "analytic"
     Options = AnalyticOptions
+    capabilities = Capabilities("closed_form", frictionless_only=True)
 
     def solve(
         self, problem: Problem, options: AnalyticOptions, initial_guess: Solution | None

@@ -16,7 +16,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.base import register
+from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     DirectOptions,
     DirectTranscription,
@@ -397,6 +397,7 @@ class Collocation:
 
     name = "collocation"
     Options = CollocationOptions
+    capabilities = Capabilities("direct")
 
     def solve(
         self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None

@@ -167,13 +167,14 @@ class DirectTranscription:
 def check_direct_result(
     form: Form, result: NlpResult, speeds: np.ndarray, controls
 ) -> tuple[Status, str]:
-    """Status of a direct solve: Ipopt's verdict, then the speed and slope bounds.
+    """Status of a direct solve: Ipopt's verdict (:func:`ipopt_verdict`), then the speed and
+    slope bounds.
 
     A solve that leans on the speed floor (``v -> 0``) or, in the graph form, on the slope
     limit (a vertical tangent) is not a solution of the original problem.
     """
     if not result.stats["solver_success"]:
-        return Status.SOLVER_FAILED, f"Ipopt failed: {result.stats['return_status']}"
+        return ipopt_verdict(result.stats["return_status"])
     if np.min(speeds) <= MIN_SCALED_SPEED * (1 + ACTIVE_MARGIN):
         return Status.SPEED_LIMIT, (
             "the speed reaches its floor v -> 0 on the path: the drag is too strong or the "
@@ -185,6 +186,14 @@ def check_direct_result(
             "use form='time'"
         )
     return Status.SOLVED, f"Ipopt: {result.stats['return_status']}"
+
+
+def ipopt_verdict(return_status: str) -> tuple[Status, str]:
+    """The status of an unsuccessful Ipopt return: the iteration or time limit is
+    ``NOT_CONVERGED``, every other verdict ``SOLVER_FAILED`` (:data:`STATUS_MEANINGS`)."""
+    limited = return_status.startswith("Maximum_")  # iterations, CPU or wall time
+    status = Status.NOT_CONVERGED if limited else Status.SOLVER_FAILED
+    return status, f"Ipopt failed: {return_status}"
 
 
 def lagrange_matrix(nodes: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -44,7 +44,8 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.base import get_method, register
+from brach_ocp.methods.base import Capabilities, register
+from brach_ocp.methods.collocation import Collocation
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
@@ -500,6 +501,7 @@ class Indirect:
 
     name = "indirect"
     Options = IndirectOptions
+    capabilities = Capabilities("indirect")
 
     def solve(
         self, problem: Problem, options: IndirectOptions, initial_guess: Solution | None
@@ -510,7 +512,7 @@ class Indirect:
             return failure(
                 problem,
                 self.name,
-                Status.VERTICAL_TANGENT,
+                Status.UNSUPPORTED,
                 "v0 = 0 gives a vertical initial tangent, and system (24) divides by v: the "
                 "indirect method needs v0 > 0 (use method='collocation', form='time')",
                 iterations=0,
@@ -544,7 +546,7 @@ class _Context:
     def collocation(self) -> Solution:
         """A collocation solution of the problem (solved once per indirect solve)."""
         if self._collocation is None:
-            direct = get_method("collocation")
+            direct = Collocation()
             try:
                 self._collocation = direct.solve(self.problem, direct.Options(), None)
             except RuntimeError as error:
@@ -707,7 +709,7 @@ def _finish(solution: Solution, attempts: list[Attempt], clock: float) -> Soluti
     """Add the statistics of every attempt."""
     solution.stats["iterations"] = sum(a.iterations for a in attempts)
     solution.stats["wall_time"] = time.perf_counter() - clock
-    solution.extras["attempts"] = [
+    solution.stats["attempts"] = [
         {
             "variant": a.variant,
             "start": a.start,

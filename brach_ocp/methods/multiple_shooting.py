@@ -21,7 +21,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.base import register
+from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     DirectOptions,
     DirectTranscription,
@@ -320,6 +320,7 @@ class MultipleShooting:
 
     name = "multiple_shooting"
     Options = MultipleShootingOptions
+    capabilities = Capabilities("direct")
 
     def solve(
         self, problem: Problem, options: MultipleShootingOptions, initial_guess: Solution | None

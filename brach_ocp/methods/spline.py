@@ -45,8 +45,8 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.base import register
-from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options
+from brach_ocp.methods.base import Capabilities, register
+from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options, ipopt_verdict
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
@@ -422,11 +422,8 @@ def _usable_path(warm: Solution | None, problem: Problem) -> bool:
 def _status(info: dict, least_speed: float) -> tuple[Status, str]:
     """Ipopt's verdict, then the speed floor ``v -> 0`` (``least_speed`` is scaled), then the
     integration check: the flight time re-simulated with finer RK4 steps."""
-    reason = info["return_status"]
     if not info["solver_success"]:
-        if reason == "Maximum_Iterations_Exceeded":
-            return Status.NOT_CONVERGED, f"Ipopt failed: {reason}"
-        return Status.SOLVER_FAILED, f"Ipopt failed: {reason}"
+        return ipopt_verdict(info["return_status"])
     if not least_speed > MIN_SCALED_SPEED * (1 + ACTIVE_MARGIN):
         return Status.SPEED_LIMIT, (
             "the speed reaches its floor v -> 0 on the spline path: the drag is too strong or "
@@ -439,7 +436,7 @@ def _status(info: dict, least_speed: float) -> tuple[Status, str]:
             f"{info['integration_error']:.1e} (relative, allowed {INTEGRATION_RTOL:g}); raise "
             "substeps or use spacing='cosine'"
         )
-    return Status.SOLVED, f"Ipopt: {reason}"
+    return Status.SOLVED, f"Ipopt: {info['return_status']}"
 
 
 @lru_cache(maxsize=64)
@@ -456,6 +453,7 @@ class Spline:
 
     name = "spline"
     Options = SplineOptions
+    capabilities = Capabilities("approximate", costates=False)
 
     def solve(
         self, problem: Problem, options: SplineOptions, initial_guess: Solution | None

@@ -47,7 +47,7 @@ class Track(NamedTuple):
     @classmethod
     def of(cls, solution: Solution) -> Track:
         """The track of a :class:`Solution`."""
-        cycloid = solution.extras.get("cycloid") if solution.method == "analytic" else None
+        cycloid = solution.extras.get("cycloid")
         exact = cycloid.sample if cycloid is not None else None
         return cls(
             solution.success,
