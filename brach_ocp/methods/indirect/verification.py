@@ -1,0 +1,159 @@
+"""Acceptance of an indirect solution: residual, finiteness, ``v > 0``, first integrals."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from brach_ocp.methods.indirect.continuation import Attempt
+from brach_ocp.methods.indirect.options import IndirectOptions
+from brach_ocp.methods.indirect.system import (
+    Root,
+    ShootingSystem,
+    _casadi_error,
+    accepted_residual,
+    problem_scales,
+)
+from brach_ocp.model.dynamics import first_integrals
+from brach_ocp.model.glide import graph_model
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status, failure
+
+#: Largest relative drift of the first integrals ``C`` and ``H`` along an accepted path.
+DRIFT_TOL = 1e-6
+
+#: ``C`` and ``H`` (units s/m) smaller than this times ``1/V`` count as zero in their drift.
+_INTEGRAL_FLOOR = 1e-3
+
+def build_solution(
+    problem: Problem, system: ShootingSystem, attempt: Attempt, options: IndirectOptions
+) -> Solution | None:
+    """Integrate the converged extremal on the output grid, verify it and wrap it up."""
+    n = system.segments
+    points = max(2, math.ceil((options.samples - 1) / n) + 1)
+    try:
+        states, quad = system.trajectory(points)(attempt.root.w, problem.parameters)
+    except RuntimeError as error:
+        attempt.root = Root(
+            attempt.root.w, np.zeros(0), attempt.root.iterations, False, _casadi_error(error)
+        )
+        return None
+    states = np.array(states).reshape(4, n, points)
+    quad = np.array(quad).reshape(n, points)
+    residual = _trajectory_residual(problem, system, attempt.root.w, states)
+    keep = [slice(0, points)] + [slice(1, points)] * (n - 1)
+    scaled = np.hstack([states[:, k, keep[k]] for k in range(n)])
+    offsets = np.concatenate([[0.0], np.cumsum(quad[:, -1])[:-1]])
+    times = np.concatenate([(quad[k] + offsets[k])[keep[k]] for k in range(n)])
+    xi = np.concatenate([((k + np.linspace(0, 1, points)) / n)[keep[k]] for k in range(n)])
+    z = scaled * problem_scales(problem)[:, None] + np.array([problem.y0, 0, 0, 0])[:, None]
+    time_scale = problem.length / problem.speed_scale
+    drift, integrals = first_integral_drift(problem, z)
+    status, message = _verify(attempt, residual, z, options, drift)
+    return Solution(
+        problem=problem,
+        method="indirect",
+        status=status,
+        message=message,
+        final_time=float(times[-1] * time_scale),
+        x=problem.x0 + problem.length * xi,
+        y=z[0],
+        slope=z[1],
+        v=z[2],
+        lam=z[3],
+        t=times * time_scale,
+        stats={"variant": attempt.variant, "segments": n, "start": attempt.start},
+        extras={
+            "residual": residual,
+            "residual_norm": float(np.max(np.abs(residual))),
+            "first_integral_drift": drift,
+            "first_integrals": integrals,
+            "continuation": attempt.continuation,
+            "shooting": {"variant": attempt.variant, "segments": n, "w": attempt.root.w},
+        },
+    )
+
+
+def _trajectory_residual(problem, system, w, states) -> np.ndarray:
+    """The shooting residuals recomputed from the output integration."""
+    blocks = system.unknowns.unpack(w)
+    ends = states[:, :, -1]
+    terminal = [ends[0, -1] - (problem.y1 - problem.y0) / problem.length, ends[3, -1]]
+    return np.concatenate([(ends[:, :-1] - blocks["nodes"]).ravel(order="F"), terminal])
+
+
+def first_integral_drift(problem: Problem, z: np.ndarray) -> tuple[dict, dict]:
+    """Max deviation of ``C`` and ``H`` from their values at ``x0``, relative to ``max |·|``.
+
+    Returns the drifts and the values at ``x0``. A first integral that is nearly zero is
+    measured against ``_INTEGRAL_FLOOR / V`` instead (both have the units of ``1 / v``).
+    """
+    model = problem.time_model
+    values = np.array(first_integrals(model).map(z.shape[1])(z, problem.parameters))
+    floor = _INTEGRAL_FLOOR / problem.speed_scale
+    drift, integrals = {}, {}
+    has = graph_model(model).first_integrals()
+    for row, name in enumerate(("C", "H")):
+        if {"C": "lambda_y", "H": "H"}[name] not in has:  # C needs y cyclic (docs/model.md §5)
+            continue
+        deviation = np.max(np.abs(values[row] - values[row, 0]))
+        drift[name] = float(deviation / max(np.max(np.abs(values[row])), floor))
+        integrals[name] = float(values[row, 0])
+    return drift, integrals
+
+
+def _verify(attempt: Attempt, residual, z, options, drift: dict) -> tuple[Status, str]:
+    """Residual small, every value finite, ``v > 0`` everywhere, ``C`` and ``H`` constant."""
+    norm = float(np.max(np.abs(residual)))
+    where = f"{attempt.variant} shooting from {attempt.start}"
+    limit = accepted_residual(options.tol, options.integrator_tol)
+    if not (np.all(np.isfinite(z)) and np.isfinite(norm)):
+        return Status.NOT_CONVERGED, f"{where}: non-finite values on the path"
+    if norm > limit:
+        return Status.NOT_CONVERGED, f"{where}: residual {norm:.3g} above {limit:.3g}"
+    if np.min(z[2]) <= 0:
+        return Status.SPEED_LIMIT, f"{where}: the speed reaches v <= 0 on the path"
+    worst = max(drift, key=drift.get)
+    if not drift[worst] <= DRIFT_TOL:
+        return Status.VERIFICATION_FAILED, (
+            f"{where}: the first integral {worst} drifts by {drift[worst]:.1e} along the path, "
+            f"more than {DRIFT_TOL:.0e}: the path is not an extremal"
+        )
+    return Status.SOLVED, (
+        f"{where}: residual {norm:.2e} after {attempt.iterations} Newton iterations"
+    )
+
+
+def _failed(problem: Problem, method: str, attempts: list[Attempt]) -> Solution:
+    """The failure after every attempt: the smallest residual and every attempt's reason."""
+    reasons = []
+    for a in attempts:
+        reason = a.solution.message if a.solution is not None else a.root.message
+        reasons.append(f"{a.variant} from {a.start}: {reason}")
+    speed = any(a.solution and a.solution.status is Status.SPEED_LIMIT for a in attempts)
+    status = Status.SPEED_LIMIT if speed else Status.NOT_CONVERGED
+    verdict = "reached v <= 0" if speed else "did not converge"
+    best = min((a.root for a in attempts), key=lambda root: root.residual_norm)
+    message = f"indirect shooting {verdict}: " + "; ".join(reasons)
+    solution = failure(problem, method, status, message)
+    solution.extras = {"residual": best.residual, "residual_norm": best.residual_norm}
+    return solution
+
+
+def _finish(solution: Solution, attempts: list[Attempt], clock: float) -> Solution:
+    """Add the statistics of every attempt."""
+    solution.stats["iterations"] = sum(a.iterations for a in attempts)
+    solution.stats["wall_time"] = time.perf_counter() - clock
+    solution.stats["attempts"] = [
+        {
+            "variant": a.variant,
+            "start": a.start,
+            "newton": a.root.message,
+            "status": str(a.solution.status) if a.solution else "not_converged",
+            "message": a.solution.message if a.solution else a.root.message,
+        }
+        for a in attempts
+    ]
+    return solution
