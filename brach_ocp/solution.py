@@ -191,7 +191,7 @@ class Solution:
 
     @property
     def costate_v(self) -> np.ndarray | None:
-        """Costate ``p_v = -λ v`` of the speed (model.md)."""
+        """Costate ``p_v = -λ v`` of the speed (docs/model.md §5)."""
         return None if self.lam is None else -self.lam * self.v
 
     def summary(self) -> dict[str, Any]:

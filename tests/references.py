@@ -1,13 +1,13 @@
-"""Reference values, each stated once (model.md and the issues)."""
+"""Reference values, each stated once (docs/model.md and the agreement bars stated here)."""
 
 from brach_ocp import Problem
 
-#: model.md: the cycloid for the paper's data with g = 9.81.
+#: docs/model.md: the cycloid for the paper's data with g = 9.81.
 PAPER_CYCLOID_TIME = 9.904518358013698
 PAPER_CYCLOID_RADIUS = 1078.405
 PAPER_CYCLOID_LOWEST_Y = 2881.925387
 
-#: Issue 2: classic benchmark (0, 10) -> (10, 5), v0 = 0, g = 9.80665 (the cycloid).
+#: classic benchmark (0, 10) -> (10, 5), v0 = 0, g = 9.80665 (the cycloid).
 BENCHMARK_TIME = 1.8016031
 
 #: configs/paper.yaml coefficients: initial drag deceleration r(v0) of 1, 2 and 5 m/s².
@@ -25,11 +25,11 @@ def paper_problem(law: str = "none", c: float = 0.0) -> Problem:
     return Problem.paper(drag=law, c=c)
 
 
-# The issues' agreement bars, each stated once here.
-#: Issue 2: collocation against the cycloid, relative final time and path (m).
+# The agreement bars the project promises (README), each stated once here.
+#: collocation against the cycloid, relative final time and path (m).
 COLLOCATION_CYCLOID_TIME = 1e-9
 COLLOCATION_CYCLOID_PATH = 1e-3
-#: Issue 3: collocation against indirect: relative time, path (m), costate (relative, max norm).
+#: collocation against indirect: relative time, path (m), costate (relative, max norm).
 DIRECT_INDIRECT_TIME = 1e-9
 DIRECT_INDIRECT_PATH = 1e-2
 DIRECT_INDIRECT_LAMBDA = 1e-3

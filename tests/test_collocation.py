@@ -13,10 +13,10 @@ from references import (
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
 
-CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # issue 2: the default grid, relative
-PATH_TOL = COLLOCATION_CYCLOID_PATH  # m: issue 2, the path within 1 mm
-BENCHMARK_TOL = 1e-7  # issue 2: relative, against the 8-digit value
-FORMS_AGREE_TOL = 1e-8  # issue 2: graph form against time form, relative
+CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # the default grid, relative
+PATH_TOL = COLLOCATION_CYCLOID_PATH  # m: the path within 1 mm
+BENCHMARK_TOL = 1e-7  # relative, against the 8-digit value
+FORMS_AGREE_TOL = 1e-8  # graph form against time form, relative
 COSTATE_TOL = 1e-5  # λ from the defect multipliers against the exact cycloid λ, max-norm
 ORDER_TOL = 0.3  # observed against theoretical order of the final-time error
 WARM_ITERATIONS = 3  # a warm start from the solution itself converges at once

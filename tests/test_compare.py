@@ -21,7 +21,7 @@ from brach_ocp.studies.compare import METRICS, ROW_FIELDS, Track, agreement, com
 CUBIC_EXACTNESS = 1e-9
 #: A known offset between two tracks must be measured to this (absolute).
 OFFSET_ACCURACY = 1e-9
-#: Collocation against the exact cycloid (issue 2): time and path.
+#: Collocation against the exact cycloid: time and path.
 CYCLOID_TIME = COLLOCATION_CYCLOID_TIME
 CYCLOID_PATH = COLLOCATION_CYCLOID_PATH
 

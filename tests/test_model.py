@@ -17,15 +17,15 @@ from brach_ocp.model.feasibility import energy_precheck
 from brach_ocp.model.glide import glide_graph_model
 
 ROUND_OFF = 1e-12  # relative agreement of two evaluations of the same formula
-CYCLOID_TIME_TOL = 1e-13  # closed form against model.md's 16 digits
-RADIUS_TOL = 1e-3  # m: model.md quotes a to 3 decimals
-LOWEST_TOL = 1e-6  # m: model.md quotes the trough to 6 decimals
+CYCLOID_TIME_TOL = 1e-13  # closed form against docs/model.md's 16 digits
+RADIUS_TOL = 1e-3  # m: docs/model.md quotes a to 3 decimals
+LOWEST_TOL = 1e-6  # m: docs/model.md quotes the trough to 6 decimals
 FIRST_INTEGRAL_TOL = 1e-10  # relative: C and H on the exact cycloid
 G = 9.81
 
 
 def system_24_by_hand(z, r, dr):
-    """System (24) as printed in model.md, the reference for the AD derivation."""
+    """System (24) as printed in docs/model.md, the reference for the AD derivation."""
     _y, slope, v, lam = z
     return np.array(
         [

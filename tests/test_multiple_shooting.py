@@ -9,10 +9,10 @@ from references import BENCHMARK_TIME, PAPER_CASES, paper_problem
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
 
-TIME_TOL = 1e-6  # issue 2: default options against the cycloid, relative
+TIME_TOL = 1e-6  # default options against the cycloid, relative
 PATH_TOL = 1e-3  # m and s: height and time along the path at the nodes against the cycloid
-BENCHMARK_TOL = 1e-7  # issue 2: relative, against the 8-digit value
-AGREEMENT_TOL = 1e-6  # issue 2: against collocation (default options), relative
+BENCHMARK_TOL = 1e-7  # relative, against the 8-digit value
+AGREEMENT_TOL = 1e-6  # against collocation (default options), relative
 LAMBDA_TOL = 1e-7  # λ at the nodes against the exact cycloid λ, relative to max |λ|
 ORDER_TOL = 0.2  # observed against theoretical order of the final-time error
 WARM_ITERATIONS = 3  # a warm start from a neighbouring c converges at once

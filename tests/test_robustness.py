@@ -1,4 +1,4 @@
-"""Issue 6: every call returns a verified success or a clear failure, across the problem space."""
+"""every call returns a verified success or a clear failure, across the problem space."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ from references import paper_problem
 import brach_ocp as bo
 from brach_ocp.model.space import random_problem
 
-AGREEMENT_TOL = 1e-6  # issue 6: a verified success against a second method, relative
+AGREEMENT_TOL = 1e-6  # a verified success against a second method, relative
 BOUNDARY_TOL = 1e-9  # relative to the length scale: end heights of a success
 DEFAULT_ACCURACY = 1e-8  # collocation's default final-time accuracy
 EXAMPLES = 30  # bounded so that CI stays fast

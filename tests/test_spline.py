@@ -20,7 +20,7 @@ from brach_ocp.methods.spline import (
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.solution import Status
 
-CYCLOID_RTOL = 1e-7  # issue 3: default n against the cycloid, relative
+CYCLOID_RTOL = 1e-7  # default n against the cycloid, relative
 PATH_TOL = 5e-3  # m, m/s, s: height, speed and time along the path against the cycloid
 CUBIC_TOL = 1e-12  # not-a-knot reproduces a cubic: values and slopes, absolute
 BELOW_COLLOCATION = 1e-12  # relative slack of "spline time > collocation time"

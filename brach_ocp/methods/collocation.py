@@ -369,7 +369,7 @@ class CollocationTranscription(DirectTranscription):
         return np.concatenate([node_times, inner_times.ravel()])
 
     def _multiplier(self, problem: Problem, result, speeds: np.ndarray, mesh) -> np.ndarray:
-        """``λ = -p_v / v`` from the defect multipliers (model.md), on the sample grid.
+        """``λ = -p_v / v`` from the defect multipliers (docs/model.md §5), on the sample grid.
 
         The continuity multipliers give the costate at the nodes, the collocation multipliers
         divided by the quadrature weights at the inner points; ``p_v(x1) = 0``.

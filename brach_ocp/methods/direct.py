@@ -259,7 +259,7 @@ def resimulation_error(form: Form, problem: Problem, cost: float, end, resimulat
 
 
 def multiplier_from_costate(form: Form, problem: Problem, costate, speeds) -> np.ndarray:
-    """``λ = -p_v / v`` (model.md) from the scaled speed costate ``∂J/∂W``."""
+    """``λ = -p_v / v`` (docs/model.md §5) from the scaled speed costate ``∂J/∂W``."""
     scale = form.time_scale(problem) / problem.speed_scale
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(speeds > 0, -(costate * scale) / speeds, np.nan)

@@ -5,7 +5,7 @@ states start from the node value ``X_k`` and are integrated over the interval-lo
 ``s = (τ - τ_k) N ∈ [0, 1]`` (the DAE time ``t``), with the control either constant or linear
 between its values at the nodes; the running cost (the flight-time integrand (16), scaled) is
 the integrator's quadrature. Continuity ``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its
-multipliers estimate the costates (model.md: ``p_v = -λ v``).
+multipliers estimate the costates (docs/model.md §5: ``p_v = -λ v``).
 
 The solved control is re-simulated from the initial state (:mod:`resimulation`) to verify the
 path (``v > 0`` everywhere) and estimate the final-time error; the grid is doubled until the
@@ -292,7 +292,7 @@ class MultipleShootingTranscription(DirectTranscription):
         return physical
 
     def _multiplier(self, problem: Problem, result: NlpResult, speeds: np.ndarray) -> np.ndarray:
-        """``λ = -p_v / v`` at the nodes from the continuity multipliers (model.md).
+        """``λ = -p_v / v`` at the nodes from the continuity multipliers (docs/model.md §5).
 
         With continuity written ``X_{k+1} - Φ_k = 0``, the scaled costate at node ``k + 1`` is
         minus its multiplier, and at the fixed initial node minus the bound multiplier. The end

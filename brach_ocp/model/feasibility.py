@@ -1,4 +1,4 @@
-"""Energy bounds that decide, before any solve, that a target cannot be reached (model.md)."""
+"""Energy bounds that decide, before any solve, that a target is unreachable (docs/model.md §10)."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ solutions inside the overlap of their ``x`` ranges, where the finer one is evalu
 cubic (four-point Lagrange) interpolation, so that the interpolation error of the finer
 solution stays far below the differences being measured. ``λ`` is the multiplier of (20):
 exact for the indirect method, estimated from the defect multipliers (``λ = -p_v / v``,
-model.md) for the direct ones.
+docs/model.md §5) for the direct ones.
 """
 
 from __future__ import annotations
