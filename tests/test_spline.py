@@ -27,6 +27,8 @@ BELOW_COLLOCATION = 1e-12  # relative slack of "spline time > collocation time"
 FINEST_RTOL = 1e-9  # n = 40 against collocation, relative
 WARM_ITERATIONS = 3  # a primal-dual warm start from the same solver
 SAME_TIME_RTOL = 1e-10  # two starts of one NLP reach the same optimum
+ACCURACY = bo.methods.spline.SplineOptions().accuracy  # the default accuracy control
+ESTIMATE_SLACK = 3.0  # the change to the next level bounds the error within this factor
 N_SEQUENCE = (5, 10, 20, 40)  # n doubling (roughly: n + 1 intervals)
 # one coefficient per law: the middle one of configs/paper.yaml (constant 2, linear 0.01,
 # quadratic 5e-5)
@@ -147,3 +149,17 @@ def test_iteration_limit_is_not_converged():
 def test_bad_options_raise(options, error, match):
     with pytest.raises(error, match=match):
         spline(paper_problem(), **options)
+
+
+def test_accuracy_control_estimates_the_error_of_the_returned_level():
+    problem = paper_problem("constant", 2.0)
+    spline, exact = bo.solve(problem, "spline"), bo.solve(problem, "collocation")
+    assert spline.success and spline.stats["error_estimate"] <= ACCURACY
+    error = abs(spline.final_time - exact.final_time) / exact.final_time
+    assert error <= ESTIMATE_SLACK * max(spline.stats["error_estimate"], BELOW_COLLOCATION)
+
+
+def test_strong_drag_beyond_max_n_is_not_converged_rather_than_inaccurate():
+    # constant c = 9 on the paper's data: n = 10 is 2e-5 off; 40 ordinates do not reach 1e-8
+    solution = bo.solve(paper_problem("constant", 9.0), "spline")
+    assert solution.status is Status.NOT_CONVERGED and "max_n" in solution.message

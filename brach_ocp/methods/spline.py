@@ -38,7 +38,7 @@ set.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache, lru_cache
 from typing import Literal
 
@@ -82,6 +82,14 @@ class SplineOptions:
         Ipopt tolerance.
     max_iter : int
         Ipopt iteration limit.
+    accuracy : float
+        Relative tolerance on the final time: the solve is repeated with ``2 n``, ``4 n``, …
+        ordinates until the change of the time to the next level is at most ``accuracy``;
+        the first such level is returned, its ``stats["error_estimate"]`` that change
+        (``0``: no estimate, the level ``n`` as it is).
+    max_n : int
+        Most interior ordinates the accuracy control may use (at least ``2 n``); if no level
+        meets ``accuracy`` by then, the finest comes back ``NOT_CONVERGED``.
     """
 
     n: int = bounded(10, 2, 500)
@@ -89,6 +97,8 @@ class SplineOptions:
     substeps: int = bounded(16, 1, 100)
     tol: float = bounded(1e-12, 1e-14, 1e-2)
     max_iter: int = bounded(200, 1, 100000)
+    accuracy: float = bounded(1e-8, 0.0, 1.0)
+    max_n: int = bounded(40, 2, 500)
 
 
 def abscissas(n: int, spacing: str) -> np.ndarray:
@@ -468,6 +478,38 @@ class Spline:
                 f"{problem.v0:g} (the path starts vertically): use method='collocation' with "
                 "form='time'",
             )
+        solution = self._level(problem, options, initial_guess)
+        if not options.accuracy:
+            return solution
+        finest = max(options.max_n, 2 * options.n)  # the estimate needs one finer level
+        while solution.success:
+            finer_options = replace(options, n=2 * options.n)
+            if finer_options.n > finest:
+                return _not_converged(solution, options, "no finer level allowed by max_n")
+            finer = self._level(problem, finer_options, solution)
+            if not finer.success:
+                return _not_converged(solution, options, f"the level n = {finer_options.n} failed")
+            change = abs(solution.final_time - finer.final_time) / finer.final_time
+            solution.stats["error_estimate"] = change
+            if change <= options.accuracy:
+                return solution
+            solution, options = finer, finer_options
+        return solution
+
+    def _level(
+        self, problem: Problem, options: SplineOptions, initial_guess: Solution | None
+    ) -> Solution:
+        """One solve with ``options.n`` ordinates."""
         return spline_transcription(problem.time_model, options).solve(
             problem, self.name, initial_guess
         )
+
+
+def _not_converged(solution: Solution, options: SplineOptions, reason: str) -> Solution:
+    """``solution`` marked ``NOT_CONVERGED``: its error against ``accuracy`` is unknown."""
+    solution.status = Status.NOT_CONVERGED
+    solution.message = (
+        f"spline n = {options.n}: final-time error not estimated to accuracy "
+        f"{options.accuracy:.1e} ({reason})"
+    )
+    return solution

@@ -55,7 +55,7 @@ def euler_lagrange(model: OptimalControlModel) -> ca.Function:
     s = _paper_variables(model)
     v, rate = s["v"], s["rate"]
     d_lam = -(s["d_costate"][1] * v - s["costates"][1] * rate[1]) / v**2
-    rhs = ca.vertcat(rate[0], s["d_slope"], rate[1], d_lam)
+    rhs = ca.cse(ca.vertcat(rate[0], s["d_slope"], rate[1], d_lam))  # shared subexpressions once
     return ca.Function(
         f"euler_lagrange_{model.name}",
         [s["z"], s["p"]],

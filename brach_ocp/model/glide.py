@@ -60,6 +60,20 @@ def glide_references(p: dict) -> dict[str, tuple]:
     }
 
 
+def direction(u: dict) -> tuple:
+    """``(cos θ, sin θ)`` of the path angle, from closed forms where a change of control gave
+    them (:func:`slope_direction`)."""
+    if "cos_theta" in u:
+        return u["cos_theta"], u["sin_theta"]
+    return ca.cos(u["theta"]), ca.sin(u["theta"])
+
+
+def slope_direction(slope) -> dict:
+    """``θ = atan(y')`` with ``cos θ = 1/s`` and ``sin θ = y'/s``, ``s = sqrt(1 + y'²)`` (16)."""
+    s = ca.sqrt(1 + slope**2)
+    return {"theta": ca.atan(slope), "cos_theta": 1 / s, "sin_theta": slope / s}
+
+
 @cache
 def glide_model(law: DragLaw) -> OptimalControlModel:
     """The time form of the glide with drag ``law``, built once per law.
@@ -68,11 +82,11 @@ def glide_model(law: DragLaw) -> OptimalControlModel:
     """
 
     def rates(t, z, u, p):
-        theta = u["theta"]
+        cos_theta, sin_theta = direction(u)
         return {
-            "x": z["v"] * ca.cos(theta),
-            "y": z["v"] * ca.sin(theta),
-            "v": -p["g"] * ca.sin(theta) - law.expression(z["v"], p["c"], z["y"]),
+            "x": z["v"] * cos_theta,
+            "y": z["v"] * sin_theta,
+            "v": -p["g"] * sin_theta - law.expression(z["v"], p["c"], z["y"]),
         }
 
     return OptimalControlModel(
@@ -92,7 +106,7 @@ def glide_model(law: DragLaw) -> OptimalControlModel:
 def graph_model(model: OptimalControlModel) -> OptimalControlModel:
     """The graph form of a glide-family ``model``: in ``x``, control ``y' = tan θ`` (16)."""
     return model.change_independent(
-        "x", {"theta": (SLOPE, ca.atan)}, origin=(graph_model, (model,))
+        "x", {"theta": (SLOPE, slope_direction)}, origin=(graph_model, (model,))
     )
 
 

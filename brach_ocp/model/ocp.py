@@ -195,7 +195,10 @@ class OptimalControlModel:
             The state that becomes the independent variable.
         control_map : mapping, optional
             ``{old control: (new control, old = function(new))}``, a change of control
-            (for instance the slope ``tan θ`` for the path angle ``θ``).
+            (for instance the slope ``tan θ`` for the path angle ``θ``). The function may
+            return a dict instead: the old control and closed forms the model's rates may use
+            in its place (``cos_theta``, ``sin_theta``: shorter expressions than
+            ``cos(atan(u))``, hence cheaper derivatives).
         origin : tuple, optional
             ``(factory, args)`` of the derived model (see :class:`OptimalControlModel`).
 
@@ -217,12 +220,14 @@ class OptimalControlModel:
         original = self
 
         def old_controls(u: dict) -> dict:
-            return {
-                name: control_map[name][1](u[control_map[name][0].name])
-                if name in control_map
-                else u[name]
-                for name in original.controls
-            }
+            values = {}
+            for name in original.controls:
+                if name not in control_map:
+                    values[name] = u[name]
+                    continue
+                value = control_map[name][1](u[control_map[name][0].name])
+                values.update(value if isinstance(value, dict) else {name: value})
+            return values
 
         def rates_and_speed(x, z: dict, u: dict, p: dict):
             full = {**z, state: x}
