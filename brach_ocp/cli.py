@@ -5,7 +5,11 @@ Subcommands: ``solve`` (one problem, one method), ``compare`` (one problem, seve
 ``plot`` (redraw a results folder's figures, no solving).
 
 Exit codes: 0 done; 1 a solve or a study case failed; 2 a user error (bad arguments, bad config,
-a folder conflict), reported on one line of stderr without a traceback; 130 interrupted.
+a folder conflict), reported on one line of stderr without a traceback; 130 interrupted by
+SIGINT (Ctrl-C) or SIGTERM alike, also reported on one line.
+
+The solvers' own output (CasADi's and Ipopt's, written to the C-level stderr) is hidden unless
+``--verbose`` is given (:mod:`brach_ocp.studies.console`).
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ from typing import Any, NoReturn
 from brach_ocp.model.problem import PAPER_DATA
 
 _PROBLEM_FIELDS = ("x0", "y0", "x1", "y1", "v0", "g")
+#: Options whose value is a number, possibly negative (``--c -1e-4``).
+_NUMBER_OPTIONS = frozenset({"--c", *(f"--{name}" for name in _PROBLEM_FIELDS)})
 
 
 class UserError(Exception):
@@ -46,8 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"brach-ocp {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--verbose", action="store_true", help="show the solvers' own output (CasADi, Ipopt)"
+    )
 
-    solve = commands.add_parser("solve", help="solve one problem by one method")
+    solve = commands.add_parser("solve", parents=[common], help="solve one problem by one method")
     _problem_arguments(solve)
     solve.add_argument("--method", default="collocation", help="method name (default collocation)")
     solve.add_argument(
@@ -59,7 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     compare = commands.add_parser(
-        "compare", help="solve one problem by several methods and compare"
+        "compare", parents=[common], help="solve one problem by several methods and compare"
     )
     _problem_arguments(compare)
     compare.add_argument(
@@ -75,7 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="an option of one method, e.g. collocation.intervals=40 (repeatable)",
     )
 
-    run = commands.add_parser("run", help="run a study config into a results folder")
+    run = commands.add_parser(
+        "run", parents=[common], help="run a study config into a results folder"
+    )
     run.add_argument("config", help="YAML config, e.g. configs/paper.yaml")
     run.add_argument("--out", metavar="DIR", help="results folder (default: the config's output)")
     run.add_argument(
@@ -94,10 +106,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop after N newly solved cases (continue later with --resume)",
     )
 
-    show = commands.add_parser("show", help="print the summary table of a results folder")
+    show = commands.add_parser(
+        "show", parents=[common], help="print the summary table of a results folder"
+    )
     show.add_argument("results", help="results folder")
 
-    plot = commands.add_parser("plot", help="redraw the figures of a results folder (no solving)")
+    plot = commands.add_parser(
+        "plot", parents=[common], help="redraw the figures of a results folder (no solving)"
+    )
     plot.add_argument("results", help="results folder")
     plot.add_argument("--figures", help="comma-separated figures (default: the config's)")
     plot.add_argument(
@@ -141,11 +157,17 @@ def _problem(args: argparse.Namespace):
     from brach_ocp.model.problem import Problem
 
     try:
-        return Problem(
+        problem = Problem(
             **{name: getattr(args, name) for name in _PROBLEM_FIELDS}, drag=args.drag, c=args.c
         )
     except (TypeError, ValueError) as error:
         raise UserError(str(error)) from None
+    if problem.drag_name == "none" and problem.c != 0:
+        raise UserError(
+            f"--c: drag 'none' has no coefficient, got {args.c:g}; omit --c (or give 0), or "
+            "choose --drag constant, linear or quadratic"
+        )
+    return problem
 
 
 def _options(items: Sequence[str], qualified: bool) -> dict[str, Any]:
@@ -170,12 +192,14 @@ def _options(items: Sequence[str], qualified: bool) -> dict[str, Any]:
 def _cmd_solve(args: argparse.Namespace) -> int:
     import brach_ocp as bo
     from brach_ocp.studies.report import format_table
+    from brach_ocp.studies.signals import raise_if_interrupted
 
     problem = _problem(args)
     try:
         solution = bo.solve(problem, method=args.method, **_options(args.option, qualified=False))
     except (TypeError, ValueError) as error:
         raise UserError(str(error)) from None
+    raise_if_interrupted()
     low_x, low_y = solution.lowest_point
     cells = [
         [
@@ -210,6 +234,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from brach_ocp.studies import console
     from brach_ocp.studies.config import load_config
     from brach_ocp.studies.sweep import run_study
 
@@ -218,24 +243,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
             "--workers sets the size of a local pool or LocalCluster; it does not "
             f"apply to the cluster at --dask {args.dask}"
         )
+    if args.out is not None and not args.out.strip():
+        raise UserError("--out: expected a folder path, got an empty string")
     config = load_config(args.config)
-    progress = not args.quiet and sys.stderr.isatty()
-    try:
-        report = run_study(
-            config,
-            out=args.out,
-            workers=args.workers or os.cpu_count(),
-            dask=args.dask,
-            resume=args.resume,
-            force=args.force,
-            progress=progress,
-            max_cases=args.max_cases,
-        )
-    except KeyboardInterrupt:
-        sys.stderr.write(
-            "brach-ocp: interrupted; finished cases are kept: continue with --resume\n"
-        )
-        return 130
+    progress = "none" if args.quiet else "bar" if console.stream().isatty() else "lines"
+    report = run_study(
+        config,
+        out=args.out,
+        workers=args.workers or os.cpu_count(),
+        dask=args.dask,
+        resume=args.resume,
+        force=args.force,
+        progress=progress,
+        max_cases=args.max_cases,
+    )
     if not args.quiet:
         print(report.paragraph())
     return 1 if report.failed else 0
@@ -291,7 +312,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
                 f"--figures: expected names from {', '.join(FIGURES)}, got {unknown[0]!r}"
             )
     folder.read_summary()
-    paths = draw(folder, figures, args.workers or os.cpu_count() or 1)
+    with folder.locked():
+        paths = draw(folder, figures, args.workers or os.cpu_count() or 1)
     print(f"{len(paths)} figure files in {folder.figures}")
     return 0
 
@@ -305,27 +327,71 @@ _COMMANDS = {
 }
 
 
+def _attach_negative_values(argv: Sequence[str]) -> list[str]:
+    """``--c -1e-4`` as ``--c=-1e-4``: argparse would read a negative exponent as an option."""
+    tokens = list(argv)
+    joined: list[str] = []
+    index = 0
+    while index < len(tokens):
+        token = tokens[index]
+        following = tokens[index + 1] if index + 1 < len(tokens) else ""
+        if token in _NUMBER_OPTIONS and following.startswith("-") and _is_number(following):
+            joined.append(f"{token}={following}")
+            index += 2
+        else:
+            joined.append(token)
+            index += 1
+    return joined
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    from brach_ocp.studies.config import ConfigError
-    from brach_ocp.studies.results import StudyError
-    from brach_ocp.studies.sweep import WorkerError
+    from brach_ocp.studies import console, signals
 
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(
+            _attach_negative_values(sys.argv[1:] if argv is None else argv)
+        )
     except SystemExit as exit_:  # argparse: --help, --version, or a usage error (code 2)
         return int(exit_.code or 0)
+    with console.native_output_hidden(args.verbose) as stream, signals.handled():
+        try:
+            return _run_command(args)
+        except KeyboardInterrupt as interrupt:
+            hint = "; finished cases are kept: continue with --resume" * (args.command == "run")
+            name = str(interrupt) or "SIGINT"
+            stream.write(f"brach-ocp {args.command}: interrupted ({name}){hint}\n")
+            return 130
+
+
+def _run_command(args: argparse.Namespace) -> int:
+    """Run one subcommand; user errors and crashes become one line of stderr."""
+    from brach_ocp.studies import console
+    from brach_ocp.studies.config import ConfigError
+    from brach_ocp.studies.pool import WorkerError
+    from brach_ocp.studies.results import StudyError
+
+    stream = console.stream()
     try:
         return _COMMANDS[args.command](args)
     except (UserError, ConfigError, StudyError) as error:
-        sys.stderr.write(f"brach-ocp {args.command}: error: {error}\n")
+        stream.write(f"brach-ocp {args.command}: error: {error}\n")
         return 2
     except WorkerError as error:
-        sys.stderr.write(f"brach-ocp {args.command}: {error}\n")
+        stream.write(f"brach-ocp {args.command}: {error}\n")
         return 1
     except Exception as error:  # a bug or a solver crash: one line, not a traceback
         first_line = (str(error).strip().splitlines() or [""])[-1][:300]
-        sys.stderr.write(
-            f"brach-ocp {args.command}: internal error ({type(error).__name__}): {first_line}\n"
+        stream.write(
+            f"brach-ocp {args.command}: internal error ({type(error).__name__}): {first_line}"
+            " (run again with --verbose to see the solvers' output)\n"
         )
         return 1

@@ -183,12 +183,12 @@ def test_show_prints_every_row(paper_run, capsys):
 
 
 def test_plot_redraws_without_solving(paper_run, monkeypatch, capsys):
-    import brach_ocp.studies.sweep as sweep
+    import brach_ocp.studies.solving as solving
 
     def no_solving(*args, **kwargs):
         raise AssertionError("plot must not solve")
 
-    monkeypatch.setattr(sweep, "solve", no_solving)
+    monkeypatch.setattr(solving, "solve", no_solving)
     target = paper_run / "figures" / "paths_linear.png"
     target.unlink()
     assert run("plot", paper_run, "--workers", 1, "--figures", "paths") == 0
@@ -396,9 +396,9 @@ def test_compare_prints_both_tables(capsys):
 
 
 def test_an_unreachable_dask_scheduler_exits_2_before_writing(tmp_path, monkeypatch, capsys):
-    import brach_ocp.studies.sweep as sweep
+    import brach_ocp.studies.executors as executors
 
-    monkeypatch.setattr(sweep, "DASK_TIMEOUT", 1.0)
+    monkeypatch.setattr(executors, "DASK_TIMEOUT", 1.0)
     out = tmp_path / "results"
     config = frictionless(tmp_path, "a", 200.0)
     assert run("run", config, "--out", out, "--dask", "tcp://127.0.0.1:1") == 2
@@ -450,12 +450,12 @@ def test_progress_counter_without_tqdm(monkeypatch, capsys):
     from brach_ocp.studies.sweep import Progress
 
     monkeypatch.setitem(sys.modules, "tqdm", None)
-    bar = Progress(3, 1, enabled=True)
+    bar = Progress(3, 1, "bar")
     bar.update()
     bar.update()
     bar.close()
     assert "3/3 cases" in capsys.readouterr().err
-    quiet = Progress(3, 0, enabled=False)
+    quiet = Progress(3, 0, "none")
     quiet.update()
     quiet.close()
     assert capsys.readouterr().err == ""

@@ -2,6 +2,7 @@
 
 Layout::
 
+    <folder>/.lock                  held (``flock``) by the run or plot using the folder
     <folder>/run.json               config hash and source, written first; marks the folder
     <folder>/config.resolved.yaml   the config with ranges expanded and every option filled in
     <folder>/versions.json          brach_ocp, casadi, Ipopt, Python, numpy
@@ -13,19 +14,24 @@ Layout::
 
 Every file is written to a temporary name and renamed into place (``os.replace``), so a run
 that is killed leaves complete files or none. A case counts as finished when its ``.json``
-exists; that file is written last.
+exists; that file is written last, with the hash of the case definition it was solved for.
 """
 
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import math
 import os
 import platform
 import shutil
-from collections.abc import Iterable
+import socket
+import time
+import uuid
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +56,10 @@ _FLOAT = (
 )
 _FILES = ("run.json", "config.resolved.yaml", "versions.json", "summary.csv", "report.md")
 _FOLDERS = ("cases", "trajectories", "figures")
+#: The lock file of a results folder.
+LOCK_NAME = ".lock"
+#: Key of a case file holding the hash of the case definition (not part of the row).
+CASE_HASH = "case_hash"
 
 
 class StudyError(Exception):
@@ -57,9 +67,9 @@ class StudyError(Exception):
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    mode = "wb" if isinstance(data, bytes) else "w"
+    """Write ``data`` to ``path`` through a temporary file (a unique name) and ``os.replace``."""
+    temporary = path.with_name(f".{path.name}.{uuid.uuid4().hex[:16]}.tmp")
+    mode = "xb" if isinstance(data, bytes) else "x"
     with open(temporary, mode, **({} if isinstance(data, bytes) else {"encoding": "utf-8"})) as f:
         f.write(data)
     os.replace(temporary, path)
@@ -112,14 +122,13 @@ class ResultsFolder:
         Raises
         ------
         StudyError
-            If the folder holds another config's results (or files that are not results),
-            unless ``force``.
+            If the folder cannot be created or written, or holds another config's results
+            (or files that are not results), unless ``force``.
         """
+        self.check_writable()
         if not self.path.exists():
             return
-        if not self.path.is_dir():
-            raise StudyError(f"{self.path}: exists and is not a folder; choose another --out")
-        if force or not any(self.path.iterdir()):
+        if force or all(p.name == LOCK_NAME for p in self.path.iterdir()):
             return
         stored = self.stored_digest()
         if stored is None:
@@ -135,6 +144,46 @@ class ResultsFolder:
                 "them or choose another --out"
             )
 
+    def check_writable(self) -> None:
+        """Refuse a folder that is a file, sits below a file, or cannot be written.
+
+        Raises
+        ------
+        StudyError
+            Naming the path and what is wrong with it.
+        """
+        existing = self.path.absolute()
+        while not existing.exists() and existing != existing.parent:
+            existing = existing.parent
+        if not existing.is_dir():
+            where = "" if existing == self.path.absolute() else f" {existing}"
+            raise StudyError(f"{self.path}:{where} is a file, not a folder; choose another --out")
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise StudyError(f"{self.path}: no permission to write in {existing}")
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold the folder's lock (creating the folder) for the block.
+
+        Raises
+        ------
+        StudyError
+            If the folder cannot be created, or another process holds the lock: the message
+            names its pid, host and start time.
+        """
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            handle = _acquire(self.path / LOCK_NAME)
+        except OSError as error:
+            raise StudyError(
+                f"{self.path}: cannot create the results folder: {error.strerror or error}"
+            ) from None
+        try:
+            yield
+        finally:
+            (self.path / LOCK_NAME).unlink(missing_ok=True)
+            os.close(handle)
+
     def start(self, resolved: dict[str, Any], digest: str, source: str, resume: bool) -> None:
         """Create the folder and its metadata.
 
@@ -146,7 +195,7 @@ class ResultsFolder:
             self.clear()
         for folder in (self.path, self.cases, self.trajectories, self.figures):
             folder.mkdir(parents=True, exist_ok=True)
-        for stale in self.cases.glob(".*.tmp"):
+        for stale in [*self.cases.glob(".*.tmp"), *self.trajectories.glob(".*.tmp")]:
             stale.unlink()
         atomic_write(
             self.run_json, json.dumps({"config_hash": digest, "config_file": source}, indent=2)
@@ -170,16 +219,40 @@ class ResultsFolder:
 
     # -- cases -----------------------------------------------------------------------------
     def write_case(
-        self, case: str, row: dict[str, Any], trajectory: str, warm: bytes | None
+        self, case: str, row: dict[str, Any], trajectory: str, warm: bytes | None, digest: str
     ) -> None:
-        """Write one finished case: warm start, trajectory, then the row (the completion mark)."""
+        """Write one finished case: warm start, trajectory, then the row (the completion mark).
+
+        ``digest`` is the hash of the case definition, stored with the row for ``--resume``.
+        """
         if warm is not None:
             atomic_write(self.cases / f"{case}.warm", warm)
         if trajectory:
             atomic_write(self.trajectories / f"{case}.csv", trajectory)
         text = json.dumps(row)
-        atomic_write(self.cases / f"{case}.json", text)
+        atomic_write(self.cases / f"{case}.json", json.dumps({**row, CASE_HASH: digest}))
         self._written[case] = json.loads(text)
+
+    def verify_cases(self, digests: Mapping[str, str]) -> None:
+        """Check that every stored case is one of ``digests`` (case id to definition hash).
+
+        Raises
+        ------
+        StudyError
+            Naming the first stored case that is not a case of this config, or that was
+            solved for another definition.
+        """
+        for case in sorted(self.finished()):
+            path = self.cases / f"{case}.json"
+            try:
+                stored = json.loads(path.read_text()).get(CASE_HASH)
+            except (OSError, ValueError, AttributeError):
+                stored = None
+            if case not in digests or stored != digests[case]:
+                raise StudyError(
+                    f"{path}: not a result of this config's case {case} (its case hash "
+                    f"differs); refusing to resume: pass --force to start over"
+                )
 
     def finished(self) -> set[str]:
         """Ids of the finished cases."""
@@ -205,7 +278,9 @@ class ResultsFolder:
             if case in self._written:
                 rows.append(dict(self._written[case]))
             elif path.exists():
-                rows.append(json.loads(path.read_text()))
+                row = json.loads(path.read_text())
+                row.pop(CASE_HASH, None)
+                rows.append(row)
         return rows
 
     def trajectory(self, case: str) -> dict[str, np.ndarray] | None:
@@ -253,6 +328,44 @@ class ResultsFolder:
             raise StudyError(
                 f"{self.config_yaml}: cannot read the resolved config: {error}"
             ) from None
+
+
+def _acquire(path: Path) -> int:
+    """Lock ``path`` (``flock``, released when the process dies) and record the holder in it.
+
+    Raises
+    ------
+    StudyError
+        If another process holds the lock.
+    """
+    while True:
+        handle = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(handle)
+            os.close(handle)
+            raise StudyError(
+                f"{path.parent}: in use by another brach-ocp run ({holder}); wait for it to "
+                "end or choose another --out"
+            ) from None
+        if os.path.exists(path) and os.stat(path).st_ino == os.fstat(handle).st_ino:
+            break
+        os.close(handle)  # the holder removed the file between our open and lock: again
+    started = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    record = {"pid": os.getpid(), "host": socket.gethostname(), "started": started}
+    os.ftruncate(handle, 0)
+    os.write(handle, json.dumps(record).encode())
+    return handle
+
+
+def _holder(handle: int) -> str:
+    """The pid, host and start time recorded in a lock file, as text."""
+    try:
+        record = json.loads(os.pread(handle, 4096, 0))
+        return f"pid {record['pid']} on {record['host']}, started {record['started']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "holder unknown"
 
 
 def summary_text(rows: list[dict[str, Any]]) -> str:

@@ -1,0 +1,135 @@
+"""Where the blocks of a study run: serially here, on a process pool, or on Dask.
+
+* serial: in this process;
+* process pool (``workers > 1``): whole blocks go to worker processes
+  (:class:`~brach_ocp.studies.pool.WorkerPool`), which keep their built solvers (cached per
+  process) from block to block and stream each finished case back;
+* Dask (``dask="local"`` or a scheduler address): one task per case, chained on the previous
+  case of its block, so the warm start travels with the task graph.
+
+Every mode emits each finished case here, in this process, which alone writes the results.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+from brach_ocp.studies.plan import Task
+from brach_ocp.studies.pool import WorkerPool
+from brach_ocp.studies.results import StudyError
+from brach_ocp.studies.solving import Emit, Outcome, run_block, solve_case
+
+#: Seconds to wait for a Dask scheduler.
+DASK_TIMEOUT = 10.0
+#: Seconds to wait for a Dask client or LocalCluster to close.
+DASK_CLOSE_TIMEOUT = 5.0
+
+
+def run_serial(tasks: Sequence[Task], emit: Emit) -> None:
+    """Run every block here, one after the other."""
+    stopped = []
+
+    def forward(outcome: Outcome) -> bool:
+        if not emit(outcome):
+            stopped.append(True)
+            return False
+        return True
+
+    for cases, warm in tasks:
+        run_block(cases, warm, forward)
+        if stopped:
+            return
+
+
+def run_pool(tasks: Sequence[Task], emit: Emit, workers: int) -> None:
+    """Run the blocks on ``workers`` processes; outcomes are emitted here as they arrive.
+
+    After ``emit`` returns False the workers stop after their current case; the cases still
+    arriving are emitted too. An interrupt terminates the workers at once.
+    """
+    jobs = [(run_block, (cases, warm)) for cases, warm in tasks]
+    with WorkerPool(min(workers, len(jobs)), jobs) as pool:
+        for outcome in pool.items():
+            if not emit(outcome):
+                pool.request_stop()
+
+
+def dask_client(address: str, workers: int) -> tuple[Any, Any]:
+    """A Dask client: on a new LocalCluster (``"local"``) or connected to ``address``.
+
+    Raises
+    ------
+    StudyError
+        If dask.distributed is not installed or the scheduler cannot be reached.
+    """
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise StudyError(
+            "--dask needs dask.distributed: install brach-ocp[dask] (pip install 'brach-ocp[dask]')"
+        ) from None
+    if address == "local":
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        )
+        return Client(cluster), cluster
+    try:
+        return Client(address, timeout=DASK_TIMEOUT), None
+    except (OSError, TimeoutError, ValueError) as error:
+        raise StudyError(f"--dask {address}: cannot reach the Dask scheduler: {error}") from None
+
+
+def run_dask(client: Any, tasks: Sequence[Task], emit: Emit) -> None:
+    """One Dask task per case, each depending on the previous case of its block."""
+    from distributed import as_completed
+
+    futures = []
+    for cases, warm in tasks:
+        previous: Any = warm
+        for case in cases:
+            previous = client.submit(solve_case, case, previous, pure=False)
+            futures.append(previous)
+    try:
+        for future in as_completed(futures):
+            if not emit(future.result()):
+                return
+    finally:
+        client.cancel(futures)
+
+
+class Executor:
+    """Where the blocks run: here, on a local process pool, or on Dask.
+
+    Dask connects when the executor is made, so that an unreachable scheduler is reported
+    before anything is written.
+    """
+
+    def __init__(self, workers: int, dask: str | None = None) -> None:
+        self.workers, self.dask = workers, dask
+        self.client = self.cluster = None
+        if dask is not None:
+            self.client, self.cluster = dask_client(dask, workers)
+        self.mode = f"Dask {dask}" if dask else "serial"
+
+    def run(self, tasks: Sequence[Task], emit: Emit) -> None:
+        """Run ``tasks``, emitting each finished case here."""
+        if self.client is not None:
+            run_dask(self.client, tasks, emit)
+        elif self.workers > 1 and len(tasks) > 1:
+            self.mode = f"{self.workers} worker processes"
+            run_pool(tasks, emit, self.workers)
+        else:
+            run_serial(tasks, emit)
+
+    def close(self) -> None:
+        """Disconnect from Dask (and stop a LocalCluster), within :data:`DASK_CLOSE_TIMEOUT`."""
+        if self.client is not None:
+            self.client.close(timeout=DASK_CLOSE_TIMEOUT)
+        if self.cluster is not None:
+            self.cluster.close(timeout=DASK_CLOSE_TIMEOUT)

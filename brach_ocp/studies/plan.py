@@ -1,0 +1,100 @@
+"""The cases of a study and the blocks they are solved in.
+
+A case is one (drag law, coefficient, method). The cases of one law and method, ordered by
+``c``, form a chain solved by continuation: each case starts from the last successful solution
+before it in the chain, the first one cold. Chains are cut into blocks of ``block_size``
+consecutive cases (a config value, never the worker count), and each block starts cold, so a
+run's results are identical case by case in every execution mode, interrupted or not.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from brach_ocp.model.problem import Problem
+from brach_ocp.studies.config import StudyConfig
+from brach_ocp.studies.results import ResultsFolder
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One solve of a study: a drag law, a coefficient and a method with its options."""
+
+    id: str
+    drag: str
+    c: float
+    method: str
+    problem: dict[str, float] = field(repr=False)
+    options: dict[str, Any] = field(repr=False)
+
+    def make_problem(self) -> Problem:
+        """The :class:`Problem` of this case."""
+        return Problem(**self.problem, drag=self.drag, c=self.c)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the case definition: what a stored result of this case must match."""
+        definition = {
+            "id": self.id,
+            "drag": self.drag,
+            "c": repr(self.c),
+            "method": self.method,
+            "problem": self.problem,
+            "options": self.options,
+        }
+        text = json.dumps(definition, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: A block to run: its cases and the warm start of the first one (a packed solution or None).
+Task = tuple[list[Case], bytes | None]
+
+
+def case_id(law: str, index: int, method: str, count: int) -> str:
+    """``<law>-<index>-<method>``, the index zero-padded to sort in ``c`` order."""
+    return f"{law}-{index:0{max(4, len(str(count - 1)))}d}-{method}"
+
+
+def plan(config: StudyConfig) -> list[list[Case]]:
+    """The blocks of a study, in a fixed order: law, then method, then ``c``."""
+    blocks = []
+    for law in config.laws:
+        coefficients = config.coefficients(law)
+        for method, options in config.methods.items():
+            chain = [
+                Case(
+                    case_id(law, k, method, len(coefficients)),
+                    law,
+                    c,
+                    method,
+                    config.problem,
+                    options,
+                )
+                for k, c in enumerate(coefficients)
+            ]
+            size = config.block_size
+            blocks += [chain[start : start + size] for start in range(0, len(chain), size)]
+    return blocks
+
+
+def pending_tasks(
+    blocks: list[list[Case]], finished: set[str], folder: ResultsFolder
+) -> list[Task]:
+    """The blocks still to run, each from its first unfinished case.
+
+    A block resumes from the warm start stored with the case before; if that is missing the
+    whole block is redone from its cold start, so the warm-start history stays the same.
+    """
+    tasks = []
+    for block in blocks:
+        first = next((k for k, case in enumerate(block) if case.id not in finished), None)
+        if first is None:
+            continue
+        warm = folder.warm(block[first - 1].id) if first > 0 else None
+        if first > 0 and warm is None:
+            first = 0
+        tasks.append((block[first:], warm))
+    return tasks

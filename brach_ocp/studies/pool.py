@@ -1,0 +1,168 @@
+"""Worker processes that stream results back, ignore Ctrl-C and die with their parent.
+
+Each job is ``function(*args, send)``: the function calls ``send(item)`` for every result,
+and ``send`` returns False once the parent asked to stop. The workers ignore SIGINT (a
+terminal sends Ctrl-C to the whole process group): the parent terminates them instead. Each
+worker watches a pipe whose only writing end the parent holds; when the parent dies, even by
+``kill -9``, the pipe reaches end of file and the worker exits at once, so no orphan goes on
+solving (and nothing it solves after that is ever written: only the parent writes).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import queue
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+from brach_ocp.studies.signals import ignore_in_worker
+
+#: Seconds between checks of the workers while waiting for results.
+POLL_SECONDS = 0.2
+#: Seconds a worker gets to exit (after its last job, or after SIGTERM) before it is killed.
+GRACE_SECONDS = 2.0
+#: Exit code of a worker whose parent died.
+ORPHANED = 3
+
+#: A job: a function called as ``function(*args, send)``, and its arguments.
+Job = tuple[Callable[..., None], tuple[Any, ...]]
+
+
+class WorkerError(RuntimeError):
+    """A worker process died; the cases finished before are kept for ``--resume``."""
+
+
+def pool_context() -> multiprocessing.context.BaseContext:
+    """``forkserver`` (started once, with the package preloaded) where available, else spawn."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["brach_ocp.studies.solving"])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+def _watch_parent(lifeline: Any) -> None:
+    """Exit this process as soon as the parent's end of ``lifeline`` closes."""
+
+    def watch() -> None:
+        with contextlib.suppress(EOFError, OSError):
+            lifeline.recv_bytes()
+        os._exit(ORPHANED)
+
+    threading.Thread(target=watch, name="lifeline", daemon=True).start()
+
+
+class _Sender:
+    """The ``send`` of one job in a worker."""
+
+    def __init__(self, results: Any, stop: Any, index: int) -> None:
+        self.results, self.stop, self.index = results, stop, index
+
+    def __call__(self, item: Any) -> bool:
+        self.results.put(("item", self.index, item))
+        return not self.stop.is_set()
+
+
+def _worker(jobs: Any, results: Any, stop: Any, lifeline: Any) -> None:
+    """Worker process: run jobs until the ``None`` mark or a stop request."""
+    ignore_in_worker()
+    _watch_parent(lifeline)
+    while not stop.is_set():
+        job = jobs.get()
+        if job is None:
+            return
+        index, function, args = job
+        function(*args, _Sender(results, stop, index))
+        results.put(("done", index, None))
+
+
+class WorkerPool:
+    """``count`` worker processes running ``jobs``; iterate :meth:`items` for their results.
+
+    Use it as a context manager: leaving the block normally lets the workers finish their
+    last job; leaving it by an exception (an interrupt, a failed worker) terminates them.
+    """
+
+    def __init__(self, count: int, jobs: Sequence[Job]) -> None:
+        context = pool_context()
+        self.jobs, self.results, self.stop = context.Queue(), context.Queue(), context.Event()
+        reader, self.lifeline = context.Pipe(duplex=False)
+        for index, (function, args) in enumerate(jobs):
+            self.jobs.put((index, function, args))
+        for _ in range(count):
+            self.jobs.put(None)
+        self.open = set(range(len(jobs)))
+        self.processes = [
+            context.Process(
+                target=_worker, args=(self.jobs, self.results, self.stop, reader), daemon=True
+            )
+            for _ in range(count)
+        ]
+        try:
+            for process in self.processes:
+                process.start()
+        finally:
+            reader.close()
+
+    def __enter__(self) -> WorkerPool:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *rest: Any) -> None:
+        self.close(clean=kind is None)
+
+    def request_stop(self) -> None:
+        """Ask the workers to stop after the item they are on."""
+        self.stop.set()
+
+    def items(self) -> Iterator[Any]:
+        """Every item sent, as it arrives, until all jobs are done or the workers stopped.
+
+        Raises
+        ------
+        WorkerError
+            If a worker process died.
+        """
+        draining = False
+        while self.open:
+            try:
+                kind, index, item = self.results.get(timeout=POLL_SECONDS)
+            except queue.Empty:
+                if draining:
+                    return
+                draining = self._all_exited()
+                continue
+            if kind == "done":
+                self.open.discard(index)
+            else:
+                yield item
+
+    def _all_exited(self) -> bool:
+        """True when every worker has exited normally (after a stop request)."""
+        codes = [process.exitcode for process in self.processes]
+        failed = [code for code in codes if code not in (None, 0)]
+        if failed:
+            raise WorkerError(
+                f"a worker process failed (exit code {failed[0]}); the finished cases are "
+                "kept: continue with --resume"
+            )
+        return None not in codes
+
+    def close(self, clean: bool) -> None:
+        """End the workers: wait for them if ``clean``, else terminate, then kill stragglers."""
+        for process in self.processes:
+            if clean:
+                process.join(GRACE_SECONDS)
+            if process.exitcode is None:
+                process.terminate()
+        for process in self.processes:
+            process.join(GRACE_SECONDS)
+            if process.exitcode is None:
+                process.kill()
+                process.join()
+        self.lifeline.close()
+        for channel in (self.jobs, self.results):
+            channel.cancel_join_thread()
+            channel.close()

@@ -1,0 +1,154 @@
+"""Solving one case or one block: the warm start it travels with, and the row it yields."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from brach_ocp.api import solve
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.studies.plan import Case
+from brach_ocp.studies.results import trajectory_csv
+from brach_ocp.studies.signals import raise_if_interrupted
+
+#: Trajectory columns, in file order (``lam`` only where the method provides it).
+TRAJECTORY_COLUMNS = ("x", "y", "slope", "v", "t", "lam")
+
+# Solves in one process are serialised: built solvers are shared, per process, by all threads.
+_SOLVE_LOCK = threading.Lock()
+
+
+@dataclass
+class Outcome:
+    """A finished case as it travels back: its row, its trajectory and the next warm start.
+
+    ``warm`` is what the next case of the block starts from: this case's solution if it
+    succeeded, otherwise the warm start this case itself received. ``digest`` is the case's
+    definition hash (:attr:`Case.digest`), stored with its row.
+    """
+
+    case: str
+    row: dict[str, Any]
+    trajectory: str
+    warm: bytes | None
+    digest: str = ""
+
+
+#: Takes each finished case; returns False to stop the run.
+Emit = Callable[[Outcome], bool]
+
+
+def pack_warm(solution: Solution) -> bytes:
+    """A solution as bytes for a warm start elsewhere; the problem travels as its fields.
+
+    Extras that cannot be pickled are left out (in every execution mode alike).
+    """
+    problem = solution.problem
+    fields = {
+        **{k: getattr(problem, k) for k in ("x0", "y0", "x1", "y1", "v0", "g", "c")},
+        "drag": problem.drag_name,
+    }
+    state = copy.copy(solution)
+    state.problem = None
+    try:
+        return pickle.dumps((fields, state), protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:
+        state.extras = {k: v for k, v in state.extras.items() if _picklable(v)}
+        return pickle.dumps((fields, state), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def unpack_warm(data: bytes) -> Solution:
+    """The solution packed by :func:`pack_warm`."""
+    fields, state = pickle.loads(data)
+    state.problem = Problem(**fields)
+    return state
+
+
+def _picklable(value: Any) -> bool:
+    try:
+        pickle.dumps(value)
+    except Exception:
+        return False
+    return True
+
+
+def solve_case(case: Case, previous: bytes | Outcome | None = None) -> Outcome:
+    """Solve one case from the warm start ``previous`` (bytes, or the previous Outcome).
+
+    A method that raises is recorded as a failed case, never propagated: a sweep goes on.
+
+    Raises
+    ------
+    Interrupted
+        If SIGINT or SIGTERM arrived during the solve (Ipopt may have ended it early): the
+        case must not be recorded.
+    """
+    warm = previous.warm if isinstance(previous, Outcome) else previous
+    problem = case.make_problem()
+    guess = unpack_warm(warm) if warm is not None else None
+    with _SOLVE_LOCK:
+        try:
+            solution = solve(problem, method=case.method, initial_guess=guess, **case.options)
+        except Exception as error:
+            solution = failure(
+                problem,
+                case.method,
+                Status.SOLVER_FAILED,
+                f"the method raised {type(error).__name__}: {error}",
+            )
+    raise_if_interrupted()
+    columns = _trajectory_columns(solution)
+    row = case_row(case, solution, guess is not None, bool(columns))
+    trajectory = trajectory_csv(columns) if columns else ""
+    next_warm = pack_warm(solution) if solution.success else warm
+    return Outcome(case.id, row, trajectory, next_warm, case.digest)
+
+
+def _trajectory_columns(solution: Solution) -> dict[str, np.ndarray]:
+    n = solution.x.size
+    if n == 0:
+        return {}
+    columns = {name: getattr(solution, name) for name in TRAJECTORY_COLUMNS}
+    return {k: v for k, v in columns.items() if v is not None and np.size(v) == n}
+
+
+def case_row(
+    case: Case, solution: Solution, warm_start: bool, has_trajectory: bool
+) -> dict[str, Any]:
+    """The summary row of a solved case (plain JSON types)."""
+    row: dict[str, Any] = {"case": case.id}
+    for key, value in {**solution.summary(), "message": solution.message}.items():
+        row[key] = _plain(value)
+    row["drag"], row["c"] = case.drag, case.c
+    row["warm_start"] = warm_start
+    drift = solution.extras.get("first_integral_drift")
+    if isinstance(drift, dict) and drift:
+        row["first_integral_drift"] = float(max(drift.values()))
+    row["trajectory"] = f"trajectories/{case.id}.csv" if has_trajectory else ""
+    return row
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return value if value is None or isinstance(value, str) else str(value)
+
+
+def run_block(cases: Sequence[Case], warm: bytes | None, emit: Emit) -> None:
+    """Solve a block serially, each case from the previous outcome's warm start."""
+    for case in cases:
+        outcome = solve_case(case, warm)
+        warm = outcome.warm
+        if not emit(outcome):
+            return
