@@ -18,7 +18,8 @@ SHIPPED = sorted((ROOT / "configs").glob("*.yaml"))
 #: Expanded ranges must equal numpy's to the last bit.
 RANGE_TOLERANCE = 0.0
 
-MINIMAL = """
+PROBLEM = "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200}\n"
+MINIMAL = PROBLEM + """
 sweeps:
   - {drag: linear, c: [0.01]}
 methods: {collocation: {}}
@@ -52,7 +53,7 @@ def test_paper_config_has_the_papers_coefficients():
 
 
 def test_ranges_expand_like_numpy():
-    config = parse_config("""
+    config = parse_config(PROBLEM + """
 sweeps:
   - {drag: linear, c: {linspace: [0.005, 0.025], count: 5}}
   - {drag: quadratic, c: {logspace: [1.0e-5, 1.0e-3], count: 3}}
@@ -69,7 +70,7 @@ methods: {collocation: {}}
 
 def test_exponents_without_a_dot_are_numbers():
     config = parse_config(
-        "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
+        PROBLEM + "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
     )
     assert config.coefficients("quadratic") == (5e-5, 2e-4)
     assert config.methods["collocation"]["tol"] == 1e-9
@@ -77,7 +78,7 @@ def test_exponents_without_a_dot_are_numbers():
 
 def test_defaults_are_filled_in():
     config = parse_config(MINIMAL, "minimal.yaml")
-    assert config.problem == PAPER_DATA
+    assert config.problem == PAPER_DATA  # g from Problem's default
     assert config.title == "minimal"
     assert config.figures == () and config.compare == ()
     defaults = METHODS["collocation"].Options()
@@ -85,7 +86,7 @@ def test_defaults_are_filled_in():
 
 
 def test_sweeps_of_one_law_merge_sorted_and_distinct():
-    config = parse_config("""
+    config = parse_config(PROBLEM + """
 sweeps:
   - {drag: linear, c: [0.02, 0.01]}
   - {drag: linear, c: [0.01, 0.005]}
@@ -96,7 +97,7 @@ methods: {collocation: {}}
 
 
 def test_drag_none_needs_no_coefficient():
-    config = parse_config("sweeps: [{drag: none}]\nmethods: {analytic: {}}")
+    config = parse_config(PROBLEM + "sweeps: [{drag: none}]\nmethods: {analytic: {}}")
     assert config.coefficients("none") == (0.0,)
 
 
@@ -119,7 +120,8 @@ def test_hash_follows_the_results_not_the_output():
 def test_every_problem_of_a_file_is_reported():
     with pytest.raises(ConfigError) as caught:
         parse_config(
-            """
+            PROBLEM
+            + """
 sweeps:
   - {drag: cubic, c: [1]}
   - {drag: linear, c: [-1]}
@@ -136,6 +138,8 @@ figures: [pathz]
 
 def test_error_location_points_at_the_value():
     text = "sweeps:\n  - {drag: linear, c: 0.01}\nmethods:\n  collocation:\n    degree: 12\n"
+    with pytest.raises(ConfigError, match=r"^x\.yaml:6:13: methods\.collocation\.degree: "):
+        parse_config(PROBLEM + text, "x.yaml")
     with pytest.raises(ConfigError, match=r"^x\.yaml:5:13: methods\.collocation\.degree: "):
         parse_config(text, "x.yaml")
 
@@ -176,4 +180,4 @@ def test_nan_coefficient_is_rejected():
     with pytest.raises(
         ConfigError, match=r"sweeps\[0\]\.c\[0\]: expected a finite number >= 0; got nan"
     ):
-        parse_config("sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")
+        parse_config(PROBLEM + "sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")

@@ -14,28 +14,42 @@ A config uses the words of the Python API::
     output: results/paper
 
 Every problem in the file is collected before anything runs; :class:`ConfigError` carries them
-all, each as ``file:line:column: key.path: what is wrong; what is allowed``.
+all, each as ``file:line:column: key.path: what is wrong; what is allowed``. The file itself is
+read with bounds on its size, nesting and aliases (:mod:`brach_ocp.studies.config_yaml`), and
+every number is checked as :class:`~brach_ocp.model.problem.Problem` will check it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import hashlib
 import json
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from brach_ocp.methods import METHODS
 from brach_ocp.methods.options import parse_options
 from brach_ocp.model.drag import DRAG_LAWS
-from brach_ocp.model.problem import PAPER_DATA, Problem
+from brach_ocp.model.problem import Problem
+from brach_ocp.studies.checker import Checker, join, show
+from brach_ocp.studies.config_yaml import ConfigError, load_yaml, parse_value, read_config_text
+
+__all__ = [
+    "DEFAULT_BLOCK_SIZE",
+    "DIRECT_METHODS",
+    "FIGURES",
+    "FRICTIONLESS_ONLY",
+    "MAX_COUNT",
+    "ConfigError",
+    "StudyConfig",
+    "Sweep",
+    "load_config",
+    "parse_config",
+    "parse_value",
+]
 
 #: Figures a config may ask for (see :mod:`brach_ocp.plotting`).
 FIGURES = ("paths", "direct_vs_indirect", "trends", "multiplier")
@@ -50,41 +64,15 @@ MAX_COUNT = 100_000
 
 _TOP_KEYS = ("title", "problem", "sweeps", "methods", "compare", "figures", "output", "block_size")
 _PROBLEM_KEYS = ("x0", "y0", "x1", "y1", "v0", "g")
+#: Problem fields with a default in :class:`Problem` (the others must be given).
+_PROBLEM_DEFAULTS = {
+    f.name: f.default
+    for f in dataclasses.fields(Problem)
+    if f.name in _PROBLEM_KEYS and f.default is not dataclasses.MISSING
+}
 _SWEEP_KEYS = ("drag", "c")
 _RANGE_KINDS = ("linspace", "logspace")
 _LAWS = tuple(sorted(DRAG_LAWS))
-
-
-class ConfigError(ValueError):
-    """A config that cannot be run; ``problems`` lists every error found in the file.
-
-    ``str()`` is one line: the first problem, and how many more there are.
-    """
-
-    def __init__(self, problems: list[str]) -> None:
-        self.problems = list(problems)
-        more = len(self.problems) - 1
-        suffix = f" (and {more} more problem{'s' * (more > 1)} in the file)" if more else ""
-        super().__init__(self.problems[0] + suffix)
-
-
-class _Loader(yaml.SafeLoader):
-    """Safe YAML loader that also reads ``1e-5`` (no dot) as a float, as YAML 1.2 does."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
-def parse_value(text: str) -> Any:
-    """A command-line value as a config would read it: ``40``, ``1e-8``, ``true``, ``graph``."""
-    try:
-        return yaml.load(text, Loader=_Loader)
-    except yaml.YAMLError:
-        return text
 
 
 @dataclass(frozen=True)
@@ -178,7 +166,7 @@ def load_config(path: str | Path) -> StudyConfig:
     ConfigError
         Listing every problem of the file, each with its line, column and key path.
     """
-    text = _read(Path(path))
+    text = read_config_text(Path(path))
     return parse_config(text, str(path), default_output=f"results/{Path(path).stem}")
 
 
@@ -186,158 +174,15 @@ def parse_config(
     text: str, source: str = "<config>", default_output: str = "results/study"
 ) -> StudyConfig:
     """Validate and resolve config ``text`` (see :func:`load_config`)."""
-    data, marks = _load_yaml(text, source)
-    checker = _Checker(source, marks)
+    data, marks = load_yaml(text, source)
+    checker = Checker(source, marks)
     config = _resolve(checker, data, source, default_output)
     if checker.problems:
         raise ConfigError(checker.problems)
     return config
 
 
-def _read(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
-        raise ConfigError([f"{path}: cannot read the config: {reason}"]) from None
-
-
-def _load_yaml(text: str, source: str) -> tuple[Any, dict[str, tuple[int, int]]]:
-    """Parse YAML and record the line and column of every key path."""
-    loader = _Loader(text)
-    try:
-        node = loader.get_single_node()
-        data = loader.construct_document(node) if node is not None else None
-    except yaml.MarkedYAMLError as error:
-        mark = error.problem_mark or error.context_mark
-        where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
-        reason = error.problem or error.context or "invalid YAML"
-        raise ConfigError([f"{where}: YAML syntax error: {reason}"]) from None
-    except yaml.YAMLError as error:
-        raise ConfigError([f"{source}: YAML syntax error: {error}"]) from None
-    finally:
-        loader.dispose()
-    marks: dict[str, tuple[int, int]] = {}
-    duplicates: list[str] = []
-    if node is not None:
-        _record_marks(node, "", marks, duplicates)
-    if duplicates:
-        raise ConfigError([f"{source}:{d}" for d in duplicates])
-    return data, marks
-
-
-def _record_marks(
-    node: yaml.Node, path: str, marks: dict, duplicates: list[str], inside: frozenset = frozenset()
-) -> None:
-    """Record where each value starts (``marks[path]``) and each key (``marks[path + ":"]``).
-
-    ``inside`` holds the nodes being walked, so that a recursive alias ends the walk.
-    """
-    marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
-    if id(node) in inside:
-        return
-    inside = inside | {id(node)}
-    if isinstance(node, yaml.MappingNode):
-        seen = set()
-        for key_node, value_node in node.value:
-            key = str(key_node.value)
-            child = f"{path}.{key}" if path else key
-            where = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            if key in seen:
-                duplicates.append(f"{where[0]}:{where[1]}: {child}: duplicate key")
-            seen.add(key)
-            marks[f"{child}:"] = where
-            _record_marks(value_node, child, marks, duplicates, inside)
-    elif isinstance(node, yaml.SequenceNode):
-        for index, item in enumerate(node.value):
-            _record_marks(item, f"{path}[{index}]", marks, duplicates, inside)
-
-
-class _Checker:
-    """Collects problems, each located by the nearest recorded key path."""
-
-    def __init__(self, source: str, marks: dict[str, tuple[int, int]]) -> None:
-        self.source, self.marks, self.problems = source, marks, []
-
-    def error(self, path: str, message: str, at_key: bool = False) -> None:
-        """Record a problem at ``path`` (at its key rather than its value if ``at_key``)."""
-        probe = path
-        if at_key and f"{path}:" in self.marks:
-            probe = f"{path}:"
-        while probe and probe not in self.marks:
-            probe = re.sub(r"(\.[^.\[]*|\[\d+\])$", "", probe)
-        line, column = self.marks.get(probe, (1, 1))
-        self.problems.append(f"{self.source}:{line}:{column}: {path or '<top>'}: {message}")
-
-    def mapping(
-        self, path: str, value: Any, allowed: tuple[str, ...], what: str = "key"
-    ) -> dict | None:
-        """``value`` as a mapping with only ``allowed`` keys (None and a problem otherwise)."""
-        if not isinstance(value, dict):
-            self.error(
-                path, f"expected a mapping with keys {', '.join(allowed)}; got {_show(value)}"
-            )
-            return None
-        for key in value:
-            if key not in allowed:
-                hint = difflib.get_close_matches(str(key), allowed, n=1)
-                guess = f" (did you mean {hint[0]!r}?)" if hint else ""
-                allowed_text = ", ".join(allowed)
-                self.error(
-                    _join(path, key), f"unknown {what}{guess}; allowed: {allowed_text}", at_key=True
-                )
-        return value
-
-    def number(
-        self, path: str, value: Any, minimum: float | None = None, strict: bool = False
-    ) -> float | None:
-        """``value`` as a finite number ``>= minimum`` (``> minimum`` if ``strict``)."""
-        bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.error(path, f"expected a number{bound}; got {_show(value)}")
-            return None
-        if not math.isfinite(value):
-            self.error(path, f"expected a finite number{bound}; got {value}")
-            return None
-        if minimum is not None and (value < minimum or (strict and value == minimum)):
-            self.error(path, f"expected a number{bound}; got {value:g}")
-            return None
-        return float(value)
-
-    def integer(self, path: str, value: Any, low: int, high: int) -> int | None:
-        """``value`` as an integer in ``[low, high]``."""
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            self.error(path, f"expected an integer from {low} to {high}; got {_show(value)}")
-            return None
-        return value
-
-    def string(self, path: str, value: Any, choices: tuple[str, ...] | None = None) -> str | None:
-        """``value`` as a non-empty string, one of ``choices`` if given."""
-        if choices is not None and value not in choices:
-            self.error(path, f"expected one of {', '.join(choices)}; got {_show(value)}")
-            return None
-        if not isinstance(value, str) or not value.strip():
-            self.error(path, f"expected a non-empty string; got {_show(value)}")
-            return None
-        return value
-
-
-def _join(path: str, key: Any) -> str:
-    return f"{path}.{key}" if path else str(key)
-
-
-def _show(value: Any) -> str:
-    """A short account of a wrong value for a message."""
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if value is None:
-        return "nothing"
-    return f"{repr(value)[:60]} ({type(value).__name__})"
-
-
-def _resolve(check: _Checker, data: Any, source: str, default_output: str) -> StudyConfig | None:
+def _resolve(check: Checker, data: Any, source: str, default_output: str) -> StudyConfig | None:
     if data is None:
         check.error("", f"empty config: expected a mapping with keys {', '.join(_TOP_KEYS)}")
         return None
@@ -347,7 +192,7 @@ def _resolve(check: _Checker, data: Any, source: str, default_output: str) -> St
     for key in ("sweeps", "methods"):
         if key not in top:
             check.error("", f"missing required key {key!r}")
-    problem = _problem(check, top.get("problem", {}))
+    problem = _problem(check, top["problem"]) if "problem" in top else {}
     sweeps = _sweeps(check, top.get("sweeps", []) if "sweeps" in top else None)
     methods = _methods(check, top.get("methods"), sweeps) if "methods" in top else {}
     compare = _compare(check, top.get("compare", []), methods)
@@ -355,18 +200,29 @@ def _resolve(check: _Checker, data: Any, source: str, default_output: str) -> St
     title = check.string("title", top.get("title", Path(source).stem))
     output = check.string("output", top.get("output", default_output))
     block = check.integer("block_size", top.get("block_size", DEFAULT_BLOCK_SIZE), 1, MAX_COUNT)
+    if "problem" not in top:
+        check.error(
+            "",
+            f"missing required key 'problem' (the mapping of {', '.join(_PROBLEM_KEYS)}; "
+            "for the paper's data: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81})",
+        )
+    elif not check.problems:
+        _check_problems(check, problem, sweeps)
     if check.problems:
         return None
     return StudyConfig(source, title, problem, sweeps, methods, compare, figures, output, block)
 
 
-def _problem(check: _Checker, value: Any) -> dict[str, float]:
+def _problem(check: Checker, value: Any) -> dict[str, float]:
     given = check.mapping("problem", value, _PROBLEM_KEYS)
     if given is None:
         return {}
     data = {}
     for key in _PROBLEM_KEYS:
-        number = check.number(f"problem.{key}", given.get(key, PAPER_DATA[key]))
+        if key not in given and key not in _PROBLEM_DEFAULTS:
+            check.error("problem", f"missing required key {key!r} (a number)")
+            continue
+        number = check.number(f"problem.{key}", given.get(key, _PROBLEM_DEFAULTS.get(key)), key)
         if number is not None:
             data[key] = number
     if len(data) < len(_PROBLEM_KEYS):
@@ -386,11 +242,20 @@ def _problem(check: _Checker, value: Any) -> dict[str, float]:
     return data
 
 
-def _sweeps(check: _Checker, value: Any) -> tuple[Sweep, ...]:
+def _check_problems(check: Checker, problem: dict[str, float], sweeps: tuple[Sweep, ...]) -> None:
+    """Build the :class:`Problem` of each law at its largest coefficient, as a run will."""
+    for index, sweep in enumerate(sweeps):
+        try:
+            Problem(**problem, drag=sweep.drag, c=max(sweep.c))
+        except (TypeError, ValueError) as error:
+            check.error(f"sweeps[{index}]", str(error))
+
+
+def _sweeps(check: Checker, value: Any) -> tuple[Sweep, ...]:
     if value is None:
         return ()
     if not isinstance(value, list):
-        check.error("sweeps", f"expected a list of {{drag, c}} entries; got {_show(value)}")
+        check.error("sweeps", f"expected a list of {{drag, c}} entries; got {show(value)}")
         return ()
     if not value:
         check.error("sweeps", "empty sweep: expected at least one {drag, c} entry")
@@ -402,7 +267,7 @@ def _sweeps(check: _Checker, value: Any) -> tuple[Sweep, ...]:
     return tuple(sweeps)
 
 
-def _sweep(check: _Checker, path: str, value: Any) -> Sweep | None:
+def _sweep(check: Checker, path: str, value: Any) -> Sweep | None:
     entry = check.mapping(path, value, _SWEEP_KEYS)
     if entry is None:
         return None
@@ -425,21 +290,21 @@ def _sweep(check: _Checker, path: str, value: Any) -> Sweep | None:
     return Sweep(drag, tuple(coefficients)) if coefficients else None
 
 
-def _coefficients(check: _Checker, path: str, value: Any) -> list[float]:
+def _coefficients(check: Checker, path: str, value: Any) -> list[float]:
     """A number, a list of numbers, or ``{linspace|logspace: [start, stop], count: n}``."""
     if isinstance(value, dict):
         return _range(check, path, value)
     if not isinstance(value, list):
-        number = check.number(path, value, 0.0)
+        number = check.number(path, value, "c", 0.0)
         return [] if number is None else [number]
     if not value:
         check.error(path, "empty sweep: expected at least one coefficient")
         return []
-    numbers = [check.number(f"{path}[{k}]", item, 0.0) for k, item in enumerate(value)]
+    numbers = [check.number(f"{path}[{k}]", item, "c", 0.0) for k, item in enumerate(value)]
     return [] if None in numbers else numbers
 
 
-def _range(check: _Checker, path: str, value: dict) -> list[float]:
+def _range(check: Checker, path: str, value: dict) -> list[float]:
     kinds = [kind for kind in _RANGE_KINDS if kind in value]
     check.mapping(path, value, (*_RANGE_KINDS, "count"))
     if len(kinds) != 1:
@@ -450,11 +315,11 @@ def _range(check: _Checker, path: str, value: dict) -> list[float]:
     kind = kinds[0]
     ends = value[kind]
     if not (isinstance(ends, list) and len(ends) == 2):
-        check.error(f"{path}.{kind}", f"expected [start, stop], two numbers; got {_show(ends)}")
+        check.error(f"{path}.{kind}", f"expected [start, stop], two numbers; got {show(ends)}")
         return []
     strict = kind == "logspace"
     start, stop = (
-        check.number(f"{path}.{kind}[{k}]", end, 0.0, strict) for k, end in enumerate(ends)
+        check.number(f"{path}.{kind}[{k}]", end, "c", 0.0, strict) for k, end in enumerate(ends)
     )
     if "count" not in value:
         check.error(
@@ -471,7 +336,7 @@ def _range(check: _Checker, path: str, value: dict) -> list[float]:
     return [float(c) for c in spacing(start, stop, count)]
 
 
-def _methods(check: _Checker, value: Any, sweeps: tuple[Sweep, ...]) -> dict[str, dict]:
+def _methods(check: Checker, value: Any, sweeps: tuple[Sweep, ...]) -> dict[str, dict]:
     allowed = tuple(sorted(METHODS))
     if value is None or value == {}:
         check.error("methods", f"expected at least one method, from: {', '.join(allowed)}")
@@ -496,33 +361,33 @@ def _methods(check: _Checker, value: Any, sweeps: tuple[Sweep, ...]) -> dict[str
     return methods
 
 
-def _method_options(check: _Checker, path: str, name: str, options: Any) -> dict | None:
+def _method_options(check: Checker, path: str, name: str, options: Any) -> dict | None:
     options = {} if options is None else options
     if not isinstance(options, dict):
-        check.error(path, f"expected a mapping of options (or {{}}); got {_show(options)}")
+        check.error(path, f"expected a mapping of options (or {{}}); got {show(options)}")
         return None
     method = METHODS[name]
     ok = True
     for key, item in options.items():
         try:
             parse_options(method.Options, name, {key: item})
-        except (TypeError, ValueError) as error:
-            check.error(_join(path, key), str(error))
+        except (TypeError, ValueError, OverflowError) as error:
+            check.error(join(path, key), str(error))
             ok = False
     if not ok:
         return None
     return dataclasses.asdict(parse_options(method.Options, name, options))
 
 
-def _compare(check: _Checker, value: Any, methods: dict) -> tuple[tuple[str, str], ...]:
+def _compare(check: Checker, value: Any, methods: dict) -> tuple[tuple[str, str], ...]:
     if not isinstance(value, list):
-        check.error("compare", f"expected a list of [method, method] pairs; got {_show(value)}")
+        check.error("compare", f"expected a list of [method, method] pairs; got {show(value)}")
         return ()
     pairs = []
     for index, pair in enumerate(value):
         path = f"compare[{index}]"
         if not (isinstance(pair, list) and len(pair) == 2 and pair[0] != pair[1]):
-            check.error(path, f"expected a pair of two different methods [a, b]; got {_show(pair)}")
+            check.error(path, f"expected a pair of two different methods [a, b]; got {show(pair)}")
             continue
         names = [check.string(f"{path}[{k}]", name, tuple(methods)) for k, name in enumerate(pair)]
         if None not in names:
@@ -530,12 +395,12 @@ def _compare(check: _Checker, value: Any, methods: dict) -> tuple[tuple[str, str
     return tuple(dict.fromkeys(pairs))
 
 
-def _figures(check: _Checker, value: Any, methods: dict) -> tuple[str, ...]:
+def _figures(check: Checker, value: Any, methods: dict) -> tuple[str, ...]:
     if value == "all":
         value = list(FIGURES)
     if not isinstance(value, list):
         check.error(
-            "figures", f"expected a list from {', '.join(FIGURES)} (or 'all'); got {_show(value)}"
+            "figures", f"expected a list from {', '.join(FIGURES)} (or 'all'); got {show(value)}"
         )
         return ()
     figures = []
