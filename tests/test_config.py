@@ -19,11 +19,14 @@ SHIPPED = sorted((ROOT / "configs").glob("*.yaml"))
 RANGE_TOLERANCE = 0.0
 
 PROBLEM = "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200}\n"
-MINIMAL = PROBLEM + """
+MINIMAL = (
+    PROBLEM
+    + """
 sweeps:
   - {drag: linear, c: [0.01]}
 methods: {collocation: {}}
 """
+)
 
 
 def expected_message(path: Path) -> str:
@@ -53,13 +56,16 @@ def test_paper_config_has_the_papers_coefficients():
 
 
 def test_ranges_expand_like_numpy():
-    config = parse_config(PROBLEM + """
+    config = parse_config(
+        PROBLEM
+        + """
 sweeps:
   - {drag: linear, c: {linspace: [0.005, 0.025], count: 5}}
   - {drag: quadratic, c: {logspace: [1.0e-5, 1.0e-3], count: 3}}
   - {drag: constant, c: 2}
 methods: {collocation: {}}
-""")
+"""
+    )
     assert (
         np.max(np.abs(np.array(config.coefficients("linear")) - np.linspace(0.005, 0.025, 5)))
         <= RANGE_TOLERANCE
@@ -70,7 +76,8 @@ methods: {collocation: {}}
 
 def test_exponents_without_a_dot_are_numbers():
     config = parse_config(
-        PROBLEM + "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
+        PROBLEM
+        + "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
     )
     assert config.coefficients("quadratic") == (5e-5, 2e-4)
     assert config.methods["collocation"]["tol"] == 1e-9
@@ -86,12 +93,15 @@ def test_defaults_are_filled_in():
 
 
 def test_sweeps_of_one_law_merge_sorted_and_distinct():
-    config = parse_config(PROBLEM + """
+    config = parse_config(
+        PROBLEM
+        + """
 sweeps:
   - {drag: linear, c: [0.02, 0.01]}
   - {drag: linear, c: [0.01, 0.005]}
 methods: {collocation: {}}
-""")
+"""
+    )
     assert config.laws == ("linear",)
     assert config.coefficients("linear") == (0.005, 0.01, 0.02)
 

@@ -1,0 +1,191 @@
+"""Interrupts of ``brach-ocp run``: SIGINT and SIGTERM in every execution mode, and ``kill -9``.
+
+Each run is a subprocess in its own session, as a shell job is: SIGINT goes to the whole
+process group (what a terminal's Ctrl-C does), SIGTERM and SIGKILL to the run's process only
+(what ``kill`` does). Every process of a run carries a marker in its environment, so that the
+test can see whether any of them outlives the run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+import yaml
+
+from brach_ocp import cli
+
+#: Seconds an interrupted run may take to exit (and its processes to end).
+EXIT_BOUND = 10.0
+#: Seconds a run may take to write its first cases (a generous start-up bound, no assertion).
+START_WAIT = 120.0
+#: Cases written before the signal is sent; cases in the sweep.
+SIGNAL_AFTER, SWEEP = 4, 120
+#: Execution modes, as ``brach-ocp run`` options.
+MODES = {
+    "serial": ["--workers", "1"],
+    "pool": ["--workers", "2"],
+    "dask": ["--dask", "local", "--workers", "2"],
+}
+MARK = "BRACH_OCP_TEST_RUN"
+
+
+def sweep_config(path: Path) -> Path:
+    """A quick sweep: one law, coarse collocation, blocks of ten cases."""
+    data = {
+        "problem": {"x0": 0, "y0": 3000, "x1": 2000, "y1": 3000, "v0": 200, "g": 9.81},
+        "sweeps": [{"drag": "linear", "c": {"linspace": [0.0, 0.03], "count": SWEEP}}],
+        "methods": {"collocation": {"intervals": 10}},
+        "block_size": 10,
+        "figures": [],
+    }
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def summary(folder: Path) -> list[dict[str, str]]:
+    """summary.csv without the timing column."""
+    with open(folder / "summary.csv", newline="") as f:
+        return [{k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(f)]
+
+
+@pytest.fixture(scope="module")
+def config(tmp_path_factory) -> Path:
+    return sweep_config(tmp_path_factory.mktemp("config") / "sweep.yaml")
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(config, tmp_path_factory) -> list[dict[str, str]]:
+    out = tmp_path_factory.mktemp("whole") / "results"
+    assert cli.main(["run", str(config), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    return summary(out)
+
+
+def start_run(config: Path, out: Path, mode: list[str], mark: str) -> subprocess.Popen:
+    """``python -m brach_ocp run`` in a new session, once it has written its first cases."""
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "brach_ocp",
+            "run",
+            str(config),
+            "--out",
+            str(out),
+            "--quiet",
+            *mode,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, MARK: mark},
+    )
+    deadline = time.monotonic() + START_WAIT
+    while len(finished(out)) < SIGNAL_AFTER and time.monotonic() < deadline:
+        assert process.poll() is None, process.stderr.read()
+        time.sleep(0.01)
+    return process
+
+
+def finished(out: Path) -> list[Path]:
+    return sorted((out / "cases").glob("*.json"))
+
+
+def marked_processes(mark: str) -> list[int]:
+    """Live (not zombie) processes whose environment holds ``MARK=mark``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes()
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if f"{MARK}={mark}".encode() in environ.split(b"\0") and state != "Z":
+            found.append(int(entry.name))
+    return found
+
+
+def wait_for_no_process(mark: str) -> list[int]:
+    """The marked processes still alive after :data:`EXIT_BOUND` seconds (none, we expect)."""
+    deadline = time.monotonic() + EXIT_BOUND
+    while marked_processes(mark) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return marked_processes(mark)
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_exits_130_on_one_line_and_resumes(
+    mode, signum, config, uninterrupted, tmp_path
+):
+    out, mark = tmp_path / "results", uuid.uuid4().hex
+    process = start_run(config, out, MODES[mode], mark)
+    if signum == signal.SIGINT:
+        os.killpg(process.pid, signum)  # Ctrl-C in a terminal: the whole process group
+    else:
+        os.kill(process.pid, signum)
+    stdout, stderr = process.communicate(timeout=EXIT_BOUND)
+    assert process.returncode == 130, stderr
+    assert stdout == ""
+    assert stderr.count("\n") == 1 and "Traceback" not in stderr
+    assert stderr.startswith(f"brach-ocp run: interrupted ({signal.Signals(signum).name})")
+    assert wait_for_no_process(mark) == []
+    written = finished(out)
+    assert SIGNAL_AFTER <= len(written) < SWEEP and not (out / "summary.csv").exists()
+    for path in written:
+        json.loads(path.read_text())
+    assert (
+        cli.main(["run", str(config), "--out", str(out), "--resume", "--quiet"] + MODES[mode]) == 0
+    )
+    assert summary(out) == uninterrupted
+
+
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_pool_workers_die_with_their_parent(signum, config, uninterrupted, tmp_path):
+    out, mark = tmp_path / "results", uuid.uuid4().hex
+    process = start_run(config, out, MODES["pool"], mark)
+    children = set(marked_processes(mark)) - {process.pid}
+    assert len(children) >= 2  # the workers (and the forkserver, the resource tracker)
+    os.kill(process.pid, signum)
+    process.communicate(timeout=EXIT_BOUND)
+    assert wait_for_no_process(mark) == []
+    assert cli.main(["run", str(config), "--out", str(out), "--resume", "--quiet"]) == 0
+    assert summary(out) == uninterrupted
+
+
+def test_a_case_solved_while_interrupted_is_not_written(config, tmp_path, monkeypatch, capsys):
+    """Ipopt swallows SIGINT inside a solve and returns; that case must not be recorded."""
+    import brach_ocp.studies.solving as solving
+
+    real_solve, calls = solving.solve, []
+
+    def swallowing_solve(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)  # the handler runs here; the exception is swallowed, as in Ipopt
+            except KeyboardInterrupt:
+                pass
+        return real_solve(*args, **kwargs)
+
+    monkeypatch.setattr(solving, "solve", swallowing_solve)
+    out = tmp_path / "results"
+    assert cli.main(["run", str(config), "--out", str(out), "--workers", "1", "--quiet"]) == 130
+    assert len(calls) == 3 and len(finished(out)) == 2
+    err = capsys.readouterr().err
+    assert (
+        err
+        == "brach-ocp run: interrupted (SIGINT); finished cases are kept: continue with --resume\n"
+    )
