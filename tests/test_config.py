@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import yaml
 from brach_ocp.methods import METHODS
 from brach_ocp.model.problem import PAPER_DATA
 from brach_ocp.studies.config import ConfigError, load_config, parse_config
+from brach_ocp.studies.config_yaml import MAX_CONFIG_BYTES, MAX_DEPTH
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD_CONFIGS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))
@@ -182,6 +185,13 @@ def test_bad_configs_cover_every_error_class():
         "empty_sweep",
         "energy_height",
         "bad_method_option",
+        "alias_bomb",
+        "deep_nesting",
+        "nul_byte",
+        "huge_integer",
+        "coefficient_magnitude",
+        "missing_problem",
+        "none_with_coefficient",
     }
     assert required <= names
 
@@ -191,3 +201,47 @@ def test_nan_coefficient_is_rejected():
         ConfigError, match=r"sweeps\[0\]\.c\[0\]: expected a finite number >= 0; got nan"
     ):
         parse_config(PROBLEM + "sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")
+
+
+def test_nesting_beyond_the_bound_is_refused_before_building():
+    deep = "[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1)
+    with pytest.raises(ConfigError, match=r"^d\.yaml:2:\d+: exceeded the maximum nesting depth"):
+        parse_config(PROBLEM + f"title: {deep}\n", "d.yaml")
+
+
+def test_a_recursive_alias_is_refused():
+    with pytest.raises(ConfigError, match=r"with its aliases expanded"):
+        parse_config(MINIMAL + "figures: &x [*x]\n")
+
+
+def test_merge_keys_are_accepted():
+    config = parse_config(
+        PROBLEM
+        + "sweeps:\n  - &base {drag: linear, c: [0.01]}\n  - {<<: *base, c: [0.02]}\n"
+        + "methods: {collocation: {}}\n"
+    )
+    assert config.coefficients("linear") == (0.01, 0.02)
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "folder", "oversized"])
+def test_only_regular_files_of_bounded_size_are_read(kind, tmp_path):
+    path = {"device": Path("/dev/zero"), "folder": tmp_path}.get(kind, tmp_path / "config.yaml")
+    if kind == "fifo":
+        os.mkfifo(path)
+    if kind == "oversized":
+        path.write_text(MINIMAL + "#" * MAX_CONFIG_BYTES + "\n")
+    reason = "larger than" if kind == "oversized" else "not a regular file"
+    with pytest.raises(ConfigError, match=rf"^{re.escape(str(path))}: .*{reason}"):
+        load_config(path)
+
+
+def test_a_config_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(MINIMAL.encode() + b"title: caf\xe9\n")
+    with pytest.raises(ConfigError, match=r"not UTF-8 text"):
+        load_config(path)
+
+
+def test_a_problem_without_its_end_points_is_refused():
+    with pytest.raises(ConfigError, match=r"problem: missing required key 'x1'"):
+        parse_config(MINIMAL.replace(" x1: 2000,", ""))

@@ -136,11 +136,11 @@ def _check_nesting(text: str, source: str) -> None:
             if isinstance(event, yaml.CollectionStartEvent):
                 depth += 1
                 if depth > MAX_DEPTH:
-                    line = event.start_mark.line + 1
+                    mark = event.start_mark
                     raise ConfigError(
                         [
-                            f"{source}:{line}: nested deeper than {MAX_DEPTH} levels; allowed: "
-                            f"at most {MAX_DEPTH}"
+                            f"{source}:{mark.line + 1}:{mark.column + 1}: exceeded the maximum "
+                            f"nesting depth of {MAX_DEPTH} levels; allowed: at most {MAX_DEPTH}"
                         ]
                     )
             elif isinstance(event, yaml.CollectionEndEvent):

@@ -1,0 +1,3 @@
+# expect: <top>: missing required key 'problem'
+sweeps: [{drag: linear, c: [0.01]}]
+methods: {collocation: {}}
