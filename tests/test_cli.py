@@ -373,6 +373,9 @@ def test_solve_prints_the_table(capsys):
         (["--option", "novalue"], "--option: expected KEY=VALUE, got 'novalue'"),
         (["--x1", "abc"], "argument --x1: expected a number, got 'abc'"),
         (["--x1", "-5"], "x1: expected a value greater than x0"),
+        (["--drag", "linear", "--c", "-1e-4"], "c: expected a drag coefficient >= 0, got -0.0001"),
+        (["--c", "5"], "--c: drag 'none' has no coefficient, got 5"),
+        (["--drag", "linear", "--c", "1e13"], "c: expected a magnitude at most 1e+12"),
     ],
 )
 def test_solve_bad_input_exits_2_with_one_line(args, message, capsys):
@@ -459,3 +462,101 @@ def test_progress_counter_without_tqdm(monkeypatch, capsys):
     quiet.update()
     quiet.close()
     assert capsys.readouterr().err == ""
+
+
+# -- solver output, progress and timings ---------------------------------------------------
+def test_solver_output_is_hidden_unless_verbose():
+    command = [sys.executable, "-m", "brach_ocp", "solve", "--drag", "constant", "--c", "9.9"]
+    command += ["--method", "indirect"]
+    quiet = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert quiet.stderr.count("\n") <= 2 and "Traceback" not in quiet.stderr
+    assert "final time" in quiet.stdout
+    verbose = subprocess.run([*command, "--verbose"], capture_output=True, text=True, check=False)
+    assert verbose.stderr.count("\n") > 100  # CasADi's function-input dumps
+    assert verbose.stdout == quiet.stdout.replace(
+        wall_time(quiet.stdout), wall_time(verbose.stdout)
+    )
+
+
+def wall_time(table: str) -> str:
+    return next(line for line in table.splitlines() if line.startswith("wall time"))
+
+
+def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path, capsys):
+    config = frictionless(tmp_path, "a", 200.0)
+    write_config(config, config, figures=["paths"], methods={"collocation": {"intervals": 10}})
+    assert run("run", config, "--out", tmp_path / "results", "--workers", 1) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert lines[0].startswith("brach-ocp: 0/1 cases")
+    assert any(line.startswith("brach-ocp: 1/1 cases") for line in lines)
+    assert lines[-1] == "brach-ocp: solving done; drawing the figures (paths)"
+    assert "1 case solved in " in captured.out and " figure files written in " in captured.out
+    assert run("run", config, "--out", tmp_path / "quiet", "--workers", 1, "--quiet") == 0
+    assert capsys.readouterr() == ("", "")
+
+
+# -- the results folder: lock, case hashes, paths ------------------------------------------
+def test_a_folder_in_use_is_refused_naming_its_holder(tmp_path, capsys):
+    from brach_ocp.studies.results import ResultsFolder
+
+    out = tmp_path / "results"
+    config = frictionless(tmp_path, "a", 200.0)
+    with ResultsFolder(out).locked():
+        assert run("run", config, "--out", out) == 2
+        err = capsys.readouterr().err
+        assert (
+            err.count("\n") == 1
+            and f"in use by another brach-ocp run (pid {os.getpid()} on " in err
+        )
+        assert "started 20" in err
+        other = subprocess.run(
+            [sys.executable, "-m", "brach_ocp", "run", str(config), "--out", str(out)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert other.returncode == 2 and f"pid {os.getpid()}" in other.stderr
+        assert [p.name for p in out.iterdir()] == [".lock"]
+    assert run("run", config, "--out", out, "--quiet") == 0
+    assert not (out / ".lock").exists()
+
+
+def test_resume_refuses_a_stored_case_of_another_definition(tmp_path, capsys):
+    config = write_config(
+        tmp_path / "sweep.yaml",
+        figures=[],
+        compare=[],
+        methods={"collocation": {"intervals": 10}},
+        sweeps=[{"drag": "linear", "c": [0.01, 0.02, 0.03]}],
+    )
+    out = tmp_path / "results"
+    assert run("run", config, "--out", out, "--workers", 1, "--max-cases", 2, "--quiet") == 0
+    first, second = sorted((out / "cases").glob("*.json"))
+    second.write_text(first.read_text())  # a result filed under the wrong case
+    assert run("run", config, "--out", out, "--resume", "--workers", 1) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{second}: not a result of this config's case" in err
+    assert len(list((out / "cases").glob("*.json"))) == 2
+
+
+@pytest.mark.parametrize("where", ["file", "below_a_file", "unwritable"])
+def test_an_impossible_out_folder_exits_2_naming_it(where, tmp_path, capsys):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("a file")
+    read_only = Path("/sys/brach-ocp") if os.geteuid() == 0 else tmp_path / "read_only" / "out"
+    if os.geteuid() != 0:
+        read_only.parent.mkdir(mode=0o500)
+    out = {"file": blocker, "below_a_file": blocker / "out", "unwritable": read_only}[where]
+    assert run("run", frictionless(tmp_path, "a", 200.0), "--out", out) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"brach-ocp run: error: {out}: ")
+    assert "internal error" not in err and blocker.read_text() == "a file"
+    assert out == blocker or not out.exists()
+
+
+def test_an_empty_out_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert run("run", frictionless(tmp_path, "a", 200.0), "--out", "") == 2
+    assert "--out: expected a folder path" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["a.yaml"]
