@@ -222,6 +222,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from brach_ocp.studies.compare import compare
+    from brach_ocp.studies.signals import raise_if_interrupted
 
     problem = _problem(args)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -229,6 +230,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         comparison = compare(problem, methods, _options(args.option, qualified=True))
     except (TypeError, ValueError) as error:
         raise UserError(str(error)) from None
+    raise_if_interrupted()
     print(comparison.to_text())
     return 0 if all(row["success"] for row in comparison.rows) else 1
 

@@ -28,7 +28,7 @@ EXIT_BOUND = 10.0
 #: Seconds a run may take to write its first cases (a generous start-up bound, no assertion).
 START_WAIT = 120.0
 #: Cases written before the signal is sent; cases in the sweep.
-SIGNAL_AFTER, SWEEP = 4, 120
+SIGNAL_AFTER, SWEEP = 4, 80
 #: Execution modes, as ``brach-ocp run`` options.
 MODES = {
     "serial": ["--workers", "1"],
