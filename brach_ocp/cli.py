@@ -355,7 +355,11 @@ def _is_number(text: str) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    Without ``argv`` (the program itself: ``sys.argv``), the solvers' stderr stays hidden up
+    to the exit of the process, clean-up at exit included.
+    """
     from brach_ocp.studies import console, signals
 
     try:
@@ -364,7 +368,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     except SystemExit as exit_:  # argparse: --help, --version, or a usage error (code 2)
         return int(exit_.code or 0)
-    with console.native_output_hidden(args.verbose) as stream, signals.handled():
+    hidden = console.native_output_hidden(args.verbose, until_exit=argv is None)
+    with hidden as stream, signals.handled():
         try:
             return _run_command(args)
         except KeyboardInterrupt as interrupt:

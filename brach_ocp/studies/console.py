@@ -31,12 +31,13 @@ def _is_descriptor_2(text: TextIO) -> bool:
 
 
 @contextmanager
-def native_output_hidden(verbose: bool = False) -> Iterator[TextIO]:
+def native_output_hidden(verbose: bool = False, until_exit: bool = False) -> Iterator[TextIO]:
     """Send descriptor 2 to ``os.devnull`` inside the block (unless ``verbose``).
 
     Yields the stream for brach-ocp's messages: a copy of the original standard error if
     ``sys.stderr`` writes to descriptor 2, else ``sys.stderr`` itself (e.g. under pytest's
-    ``capsys``).
+    ``capsys``). With ``until_exit`` descriptor 2 is not restored after the block, so that
+    what runs at interpreter exit (Dask's clean-up after an interrupt) cannot print either.
     """
     if verbose:
         yield sys.stderr
@@ -56,7 +57,8 @@ def native_output_hidden(verbose: bool = False) -> Iterator[TextIO]:
         _console.pop()
         console.flush()
         sys.stderr.flush()
-        os.dup2(saved, 2)
-        os.close(saved)
-        if console is not sys.stderr:
-            console.close()
+        if not until_exit:
+            os.dup2(saved, 2)
+            os.close(saved)
+            if console is not sys.stderr:
+                console.close()
