@@ -116,18 +116,23 @@ class ResultsFolder:
         self._written: dict[str, dict[str, Any]] = {}  # rows this process wrote (no re-read)
 
     # -- preparing a run -------------------------------------------------------------------
-    def check(self, digest: str, resume: bool, force: bool) -> None:
+    def check(self, digest: str, resume: bool, force: bool, locked: bool = False) -> None:
         """Refuse to run into a folder holding other results, before anything is written.
+
+        ``locked`` tells that this process holds the folder's lock (the check is repeated
+        under it); otherwise a folder in use by another run is refused first.
 
         Raises
         ------
         StudyError
-            If the folder cannot be created or written, or holds another config's results
-            (or files that are not results), unless ``force``.
+            If the folder cannot be created or written, is in use by another run, or holds
+            another config's results (or files that are not results), unless ``force``.
         """
         self.check_writable()
         if not self.path.exists():
             return
+        if not locked:
+            _probe(self.path / LOCK_NAME)
         if force or all(p.name == LOCK_NAME for p in self.path.iterdir()):
             return
         stored = self.stored_digest()
@@ -340,15 +345,7 @@ def _acquire(path: Path) -> int:
     """
     while True:
         handle = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = _holder(handle)
-            os.close(handle)
-            raise StudyError(
-                f"{path.parent}: in use by another brach-ocp run ({holder}); wait for it to "
-                "end or choose another --out"
-            ) from None
+        _lock(handle, path)
         if os.path.exists(path) and os.stat(path).st_ino == os.fstat(handle).st_ino:
             break
         os.close(handle)  # the holder removed the file between our open and lock: again
@@ -357,6 +354,41 @@ def _acquire(path: Path) -> int:
     os.ftruncate(handle, 0)
     os.write(handle, json.dumps(record).encode())
     return handle
+
+
+def _probe(path: Path) -> None:
+    """Refuse an existing lock file that another process holds (creating none).
+
+    Raises
+    ------
+    StudyError
+        If another process holds the lock of ``path``.
+    """
+    try:
+        handle = os.open(path, os.O_RDWR)
+    except OSError:
+        return
+    _lock(handle, path)
+    os.close(handle)  # closing releases the lock
+
+
+def _lock(handle: int, path: Path) -> None:
+    """``flock`` the open lock file ``handle`` without waiting; closes it if that fails.
+
+    Raises
+    ------
+    StudyError
+        Naming the holder's pid, host and start time, if another process holds the lock.
+    """
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = _holder(handle)
+        os.close(handle)
+        raise StudyError(
+            f"{path.parent}: in use by another brach-ocp run ({holder}); wait for it to end "
+            "or choose another --out"
+        ) from None
 
 
 def _holder(handle: int) -> str:

@@ -184,6 +184,7 @@ def run_study(
         executor = Executor(workers, dask)
         try:
             with folder.locked():
+                folder.check(config.digest, resume, force, locked=True)  # again, under the lock
                 report = _solve(config, folder, blocks, executor, resume, progress, max_cases)
                 if report.complete:
                     _finish(config, folder, blocks, report, workers, progress)
