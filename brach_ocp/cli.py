@@ -300,9 +300,9 @@ def _rows_of(folder) -> tuple[list[dict[str, Any]], str]:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
+    from brach_ocp.studies.assembly import draw
     from brach_ocp.studies.config import FIGURES
     from brach_ocp.studies.results import ResultsFolder
-    from brach_ocp.studies.sweep import draw
 
     folder = ResultsFolder(args.results)
     figures = folder.resolved_config().get("figures", [])

@@ -450,7 +450,7 @@ def test_trough_trend_is_stated_from_the_numbers(law, lows, statement):
 
 
 def test_progress_counter_without_tqdm(monkeypatch, capsys):
-    from brach_ocp.studies.sweep import Progress
+    from brach_ocp.studies.progress import Progress
 
     monkeypatch.setitem(sys.modules, "tqdm", None)
     bar = Progress(3, 1, "bar")

@@ -32,11 +32,6 @@ def _handler(signum: int, frame: FrameType | None) -> None:
         raise Interrupted(signal.Signals(signum).name)
 
 
-def interrupted() -> bool:
-    """True once SIGINT or SIGTERM arrived while :func:`handled` was active."""
-    return bool(_received)
-
-
 def raise_if_interrupted() -> None:
     """Raise :class:`Interrupted` if a signal arrived (call it after each solve)."""
     if _received:

@@ -5,7 +5,7 @@ warm-started blocks), :mod:`~brach_ocp.studies.solving` (one case, one block),
 :mod:`~brach_ocp.studies.executors` (serial, process pool or Dask),
 :mod:`~brach_ocp.studies.assembly` (summary rows and figures) and
 :mod:`~brach_ocp.studies.progress`. This module runs them in order and holds the results
-folder's lock meanwhile; it also keeps the names that used to live here importable.
+folder's lock meanwhile.
 
 Only this process writes to the results folder, one case at a time, as each one finishes. A
 run stopped by SIGINT or SIGTERM (:mod:`~brach_ocp.studies.signals`) keeps every case
@@ -22,55 +22,14 @@ from pathlib import Path
 from brach_ocp.studies import signals
 from brach_ocp.studies.assembly import assemble, draw
 from brach_ocp.studies.config import StudyConfig
-from brach_ocp.studies.executors import (
-    DASK_TIMEOUT,
-    Executor,
-    dask_client,
-    run_dask,
-    run_pool,
-    run_serial,
-)
-from brach_ocp.studies.plan import Case, Task, case_id, pending_tasks, plan
-from brach_ocp.studies.pool import WorkerError, pool_context
+from brach_ocp.studies.executors import Executor
+from brach_ocp.studies.plan import Case, Task, pending_tasks, plan
+from brach_ocp.studies.pool import WorkerError
 from brach_ocp.studies.progress import Progress, note
 from brach_ocp.studies.results import ResultsFolder
-from brach_ocp.studies.solving import (
-    TRAJECTORY_COLUMNS,
-    Outcome,
-    case_row,
-    pack_warm,
-    run_block,
-    solve_case,
-    unpack_warm,
-)
+from brach_ocp.studies.solving import Outcome
 
-__all__ = [
-    "DASK_TIMEOUT",
-    "TRAJECTORY_COLUMNS",
-    "Case",
-    "Executor",
-    "Outcome",
-    "Progress",
-    "RunReport",
-    "Task",
-    "WorkerError",
-    "assemble",
-    "case_id",
-    "case_row",
-    "dask_client",
-    "draw",
-    "pack_warm",
-    "pending_tasks",
-    "plan",
-    "pool_context",
-    "run_block",
-    "run_dask",
-    "run_pool",
-    "run_serial",
-    "run_study",
-    "solve_case",
-    "unpack_warm",
-]
+__all__ = ["RunReport", "WorkerError", "run_study"]
 
 
 @dataclass
