@@ -560,3 +560,24 @@ def test_an_empty_out_is_refused(tmp_path, monkeypatch, capsys):
     assert run("run", frictionless(tmp_path, "a", 200.0), "--out", "") == 2
     assert "--out: expected a folder path" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["a.yaml"]
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "oversized"])
+def test_run_reads_only_a_regular_config_of_bounded_size(kind, tmp_path):
+    from brach_ocp.studies.config_yaml import MAX_CONFIG_BYTES
+
+    config = {"device": Path("/dev/zero")}.get(kind, tmp_path / "config.yaml")
+    if kind == "fifo":
+        os.mkfifo(config)
+    if kind == "oversized":
+        config.write_text(PAPER.read_text() + "#" * MAX_CONFIG_BYTES + "\n")
+    out = tmp_path / "results"
+    result = subprocess.run(
+        [sys.executable, "-m", "brach_ocp", "run", str(config), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=KILL_WAIT,  # a hang guard: a FIFO must not block the read
+        check=False,
+    )
+    assert result.returncode == 2 and result.stderr.count("\n") == 1
+    assert result.stderr.startswith(f"brach-ocp run: error: {config}: ") and not out.exists()
