@@ -1,7 +1,9 @@
-"""The command line end to end: ``run`` of the paper config, results, resume, parallel modes.
+"""The command line end to end: ``run`` of the paper config, results, resume, parallel modes,
+user errors, the results folder's lock, hidden solver output and progress lines.
 
-Most calls go through ``cli.main([...])`` in this process; one subprocess checks the exit codes
-of ``python -m brach_ocp`` and another is killed part way through a sweep.
+Most calls go through ``cli.main([...])`` in this process; subprocesses check what only a
+separate ``python -m brach_ocp`` shows: exit codes, stderr at the file-descriptor level, a run
+killed part way through a sweep, a config that is a FIFO. Interrupts: ``test_signals.py``.
 """
 
 from __future__ import annotations
