@@ -583,3 +583,26 @@ def test_run_reads_only_a_regular_config_of_bounded_size(kind, tmp_path):
     )
     assert result.returncode == 2 and result.stderr.count("\n") == 1
     assert result.stderr.startswith(f"brach-ocp run: error: {config}: ") and not out.exists()
+
+
+def test_the_same_config_started_twice_into_one_folder(tmp_path):
+    config = write_config(
+        tmp_path / "sweep.yaml",
+        figures=["trends"],
+        compare=[],
+        methods={"collocation": {"intervals": 10}},
+        sweeps=[{"drag": "linear", "c": {"linspace": [0.0, 0.03], "count": 150}}],
+    )
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "brach_ocp", "run", str(config), "--out", str(out), "--quiet"]
+    first = subprocess.Popen([*command, "--workers", "1"], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + KILL_WAIT
+    while not list((out / "cases").glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    second = subprocess.run(
+        [*command, "--workers", "2"], capture_output=True, text=True, check=False
+    )
+    assert second.returncode == 2 and second.stderr.count("\n") == 1
+    assert f"in use by another brach-ocp run (pid {first.pid} on " in second.stderr
+    assert first.wait() == 0 and first.stderr.read() == ""
+    assert len(raw_summary(out)) == 150 and (out / "figures" / "trends.png").exists()
