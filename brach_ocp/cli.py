@@ -85,9 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="an option of one method, e.g. collocation.intervals=40 (repeatable)",
     )
 
-    run = commands.add_parser(
-        "run", parents=[common], help="run a study config into a results folder"
-    )
+    run = commands.add_parser("run", parents=[common], help="run a study config into a folder")
     run.add_argument("config", help="YAML config, e.g. configs/paper.yaml")
     run.add_argument("--out", metavar="DIR", help="results folder (default: the config's output)")
     run.add_argument(
@@ -98,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--resume", action="store_true", help="keep finished cases, solve the rest")
     run.add_argument("--force", action="store_true", help="replace another config's results")
-    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument("--quiet", action="store_true", help="no progress and no summary")
     run.add_argument(
         "--max-cases",
         type=_positive,
@@ -106,9 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop after N newly solved cases (continue later with --resume)",
     )
 
-    show = commands.add_parser(
-        "show", parents=[common], help="print the summary table of a results folder"
-    )
+    show = commands.add_parser("show", parents=[common], help="a results folder's summary")
     show.add_argument("results", help="results folder")
 
     plot = commands.add_parser(
