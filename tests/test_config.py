@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import yaml
 from brach_ocp.methods import METHODS
 from brach_ocp.model.problem import PAPER_DATA
 from brach_ocp.studies.config import ConfigError, load_config, parse_config
+from brach_ocp.studies.config_yaml import MAX_CONFIG_BYTES, MAX_DEPTH
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD_CONFIGS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))
@@ -18,11 +21,15 @@ SHIPPED = sorted((ROOT / "configs").glob("*.yaml"))
 #: Expanded ranges must equal numpy's to the last bit.
 RANGE_TOLERANCE = 0.0
 
-MINIMAL = """
+PROBLEM = "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200}\n"
+MINIMAL = (
+    PROBLEM
+    + """
 sweeps:
   - {drag: linear, c: [0.01]}
 methods: {collocation: {}}
 """
+)
 
 
 def expected_message(path: Path) -> str:
@@ -52,13 +59,16 @@ def test_paper_config_has_the_papers_coefficients():
 
 
 def test_ranges_expand_like_numpy():
-    config = parse_config("""
+    config = parse_config(
+        PROBLEM
+        + """
 sweeps:
   - {drag: linear, c: {linspace: [0.005, 0.025], count: 5}}
   - {drag: quadratic, c: {logspace: [1.0e-5, 1.0e-3], count: 3}}
   - {drag: constant, c: 2}
 methods: {collocation: {}}
-""")
+"""
+    )
     assert (
         np.max(np.abs(np.array(config.coefficients("linear")) - np.linspace(0.005, 0.025, 5)))
         <= RANGE_TOLERANCE
@@ -69,7 +79,8 @@ methods: {collocation: {}}
 
 def test_exponents_without_a_dot_are_numbers():
     config = parse_config(
-        "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
+        PROBLEM
+        + "sweeps: [{drag: quadratic, c: [2e-4, 5E-5]}]\nmethods: {collocation: {tol: 1e-9}}"
     )
     assert config.coefficients("quadratic") == (5e-5, 2e-4)
     assert config.methods["collocation"]["tol"] == 1e-9
@@ -77,7 +88,7 @@ def test_exponents_without_a_dot_are_numbers():
 
 def test_defaults_are_filled_in():
     config = parse_config(MINIMAL, "minimal.yaml")
-    assert config.problem == PAPER_DATA
+    assert config.problem == PAPER_DATA  # g from Problem's default
     assert config.title == "minimal"
     assert config.figures == () and config.compare == ()
     defaults = METHODS["collocation"].Options()
@@ -85,18 +96,21 @@ def test_defaults_are_filled_in():
 
 
 def test_sweeps_of_one_law_merge_sorted_and_distinct():
-    config = parse_config("""
+    config = parse_config(
+        PROBLEM
+        + """
 sweeps:
   - {drag: linear, c: [0.02, 0.01]}
   - {drag: linear, c: [0.01, 0.005]}
 methods: {collocation: {}}
-""")
+"""
+    )
     assert config.laws == ("linear",)
     assert config.coefficients("linear") == (0.005, 0.01, 0.02)
 
 
 def test_drag_none_needs_no_coefficient():
-    config = parse_config("sweeps: [{drag: none}]\nmethods: {analytic: {}}")
+    config = parse_config(PROBLEM + "sweeps: [{drag: none}]\nmethods: {analytic: {}}")
     assert config.coefficients("none") == (0.0,)
 
 
@@ -119,7 +133,8 @@ def test_hash_follows_the_results_not_the_output():
 def test_every_problem_of_a_file_is_reported():
     with pytest.raises(ConfigError) as caught:
         parse_config(
-            """
+            PROBLEM
+            + """
 sweeps:
   - {drag: cubic, c: [1]}
   - {drag: linear, c: [-1]}
@@ -136,6 +151,8 @@ figures: [pathz]
 
 def test_error_location_points_at_the_value():
     text = "sweeps:\n  - {drag: linear, c: 0.01}\nmethods:\n  collocation:\n    degree: 12\n"
+    with pytest.raises(ConfigError, match=r"^x\.yaml:6:13: methods\.collocation\.degree: "):
+        parse_config(PROBLEM + text, "x.yaml")
     with pytest.raises(ConfigError, match=r"^x\.yaml:5:13: methods\.collocation\.degree: "):
         parse_config(text, "x.yaml")
 
@@ -168,6 +185,13 @@ def test_bad_configs_cover_every_error_class():
         "empty_sweep",
         "energy_height",
         "bad_method_option",
+        "alias_bomb",
+        "deep_nesting",
+        "nul_byte",
+        "huge_integer",
+        "coefficient_magnitude",
+        "missing_problem",
+        "none_with_coefficient",
     }
     assert required <= names
 
@@ -176,4 +200,48 @@ def test_nan_coefficient_is_rejected():
     with pytest.raises(
         ConfigError, match=r"sweeps\[0\]\.c\[0\]: expected a finite number >= 0; got nan"
     ):
-        parse_config("sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")
+        parse_config(PROBLEM + "sweeps: [{drag: linear, c: [.nan]}]\nmethods: {collocation: {}}")
+
+
+def test_nesting_beyond_the_bound_is_refused_before_building():
+    deep = "[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1)
+    with pytest.raises(ConfigError, match=r"^d\.yaml:2:\d+: exceeded the maximum nesting depth"):
+        parse_config(PROBLEM + f"title: {deep}\n", "d.yaml")
+
+
+def test_a_recursive_alias_is_refused():
+    with pytest.raises(ConfigError, match=r"with its aliases expanded"):
+        parse_config(MINIMAL + "figures: &x [*x]\n")
+
+
+def test_merge_keys_are_accepted():
+    config = parse_config(
+        PROBLEM
+        + "sweeps:\n  - &base {drag: linear, c: [0.01]}\n  - {<<: *base, c: [0.02]}\n"
+        + "methods: {collocation: {}}\n"
+    )
+    assert config.coefficients("linear") == (0.01, 0.02)
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "folder", "oversized"])
+def test_only_regular_files_of_bounded_size_are_read(kind, tmp_path):
+    path = {"device": Path("/dev/zero"), "folder": tmp_path}.get(kind, tmp_path / "config.yaml")
+    if kind == "fifo":
+        os.mkfifo(path)
+    if kind == "oversized":
+        path.write_text(MINIMAL + "#" * MAX_CONFIG_BYTES + "\n")
+    reason = "larger than" if kind == "oversized" else "not a regular file"
+    with pytest.raises(ConfigError, match=rf"^{re.escape(str(path))}: .*{reason}"):
+        load_config(path)
+
+
+def test_a_config_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(MINIMAL.encode() + b"title: caf\xe9\n")
+    with pytest.raises(ConfigError, match=r"not UTF-8 text"):
+        load_config(path)
+
+
+def test_a_problem_without_its_end_points_is_refused():
+    with pytest.raises(ConfigError, match=r"problem: missing required key 'x1'"):
+        parse_config(MINIMAL.replace(" x1: 2000,", ""))
