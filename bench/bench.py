@@ -1,7 +1,8 @@
-"""Benchmarks of brach-ocp: prints a table of measured figures against the issues' bars.
+"""Benchmarks of brach-ocp: prints a table of measured figures against their targets.
 
 Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirect``, ``spline``,
-``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock on this machine.
+``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock on this machine. The
+"bar" column is the target the README's "Benchmarks" table gives for each figure.
 """
 
 from __future__ import annotations
@@ -48,11 +49,11 @@ SOLVE_MODES = (
 
 
 def bench_direct() -> None:
-    """Issue 2: build time, warm-started solve, sweep rate, and the classic benchmark."""
+    """Collocation: build time, warm-started solve, sweep rate, and the classic benchmark."""
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
     row(
         "collocation build (graph form, 20 intervals)",
-        timed(partial(CollocationTranscription, GraphForm(problem.drag_law), DEFAULT_GRID)),
+        timed(partial(CollocationTranscription, GraphForm(problem.time_model), DEFAULT_GRID)),
         "s",
         "<= 0.5",
     )
@@ -76,7 +77,7 @@ def bench_direct() -> None:
 
 
 def bench_indirect() -> None:
-    """Issue 3: indirect solves warm-started from the previous coefficient of a sweep."""
+    """Indirect method (system (24)-(25) of docs/model.md): solves warm-started along a sweep."""
     for law, coefficients in (
         ("linear", np.linspace(0.005, 0.025, 11)),
         ("quadratic", np.linspace(2.5e-5, 1.25e-4, 11)),
@@ -97,7 +98,7 @@ def bench_indirect() -> None:
 
 
 def bench_spline() -> None:
-    """Issue 3: the paper's spline method with n = 20 (reported)."""
+    """The paper's spline method with n = 20 (reported in the README, no target)."""
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
     bo.solve(problem, "spline", n=20)
     times = [timed(partial(bo.solve, problem, "spline", n=20)) for _ in range(5)]
@@ -113,7 +114,7 @@ SWEEP_CASES = 1000
 
 
 def bench_cli() -> None:
-    """Issue 4: the paper study from process start, as a user runs it."""
+    """The paper study (configs/paper.yaml) from process start, as a user runs it."""
     with tempfile.TemporaryDirectory() as folder:
         for workers in (2, 1):
             out = Path(folder) / f"paper-{workers}"
@@ -133,7 +134,7 @@ def bench_cli() -> None:
 
 
 def bench_sweep() -> None:
-    """Issue 4: a 1,000-coefficient collocation sweep of one law, 2 workers and serial."""
+    """A 1,000-coefficient collocation sweep of one law, 2 workers and serial."""
     for accuracy in (1e-8, 0.0):
         with tempfile.TemporaryDirectory() as folder:
             config_path = Path(folder) / "sweep.yaml"
@@ -174,7 +175,7 @@ def second_opinion(problem: bo.Problem, solution: bo.Solution) -> bo.Solution:
 
 
 def bench_robust() -> None:
-    """Issue 6: a fixed random sample of the problem space, every result checked."""
+    """A fixed random sample of the problem space (brach_ocp.model.space), every result checked."""
     rng = np.random.default_rng(20261213)
     solved = infeasible = failed = wrong = unconfirmed = 0
     times = []
