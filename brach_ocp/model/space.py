@@ -1,8 +1,10 @@
-"""A sampler of the problem space the package is tested on (issue 6).
+"""A sampler of the problem space the package is tested on.
 
 End points 10 m to 50 km apart, targets below or above the start (below the energy height),
 v0 in [0, 500] m/s (one in ten from rest), g in [1, 25] m/s², no drag or one of the three
-laws with c spread log-uniformly over six decades.
+laws with c spread log-uniformly over six decades. tests/test_robustness.py solves samples of
+it and ``bench/bench.py robust`` reports the outcome of a fixed sample of 200 (the README's
+"Benchmarks" table).
 """
 
 from __future__ import annotations
