@@ -1,0 +1,297 @@
+"""Single and multiple shooting of Pontryagin's conditions for any :class:`OcpProblem`.
+
+:func:`solve_pontryagin` builds (once per model, fixed final states and settings) the system of
+:mod:`brach_ocp.methods.pontryagin.system`, starts Newton from a direct solution or a guess
+(:mod:`brach_ocp.methods.pontryagin.starts`), integrates the converged extremal on an output
+grid and accepts it only if it verifies:
+
+* the shooting residuals recomputed on the output integration are small;
+* ``∂H/∂u`` stays zero along the path;
+* where the model is autonomous, ``H`` is constant and zero (free final time, docs/model.md §5);
+  the costate of every cyclic state is constant (``model.first_integrals()``);
+* a state named ``v`` stays positive (docs/model.md §10);
+* the state and control bounds and the path constraints of the problem hold: the method
+  assumes they are inactive, so a path that violates one is not the problem's solution.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.pontryagin.starts import start_vector
+from brach_ocp.methods.pontryagin.system import (
+    PontryaginSystem,
+    ShootingSettings,
+    pontryagin_system,
+)
+from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.solution import Solution, Status, failure
+
+METHOD = "pontryagin"
+#: CVODES tolerance (absolute and relative) of every integration.
+INTEGRATOR_TOL = 1e-12
+#: The verified residual may exceed Newton's tolerance by this factor (re-integration noise).
+RESIDUAL_SLACK = 10.0
+#: Re-integration noise in the end values, in units of the integrator tolerance.
+NOISE_SLACK = 1e4
+#: Largest deviation of ``H`` from zero and of the scaled ``∂H/∂u`` from zero on the path.
+HAMILTONIAN_TOL = 1e-6
+#: Largest drift of a cyclic state's scaled costate along the path.
+COSTATE_DRIFT_TOL = 1e-6
+#: Output points per segment, both ends included.
+POINTS_PER_SEGMENT = 401
+
+
+@dataclass
+class Newton:
+    """One rootfinder call: unknowns, iterations, whether CasADi reported success, a message."""
+
+    w: np.ndarray
+    iterations: int
+    success: bool
+    message: str
+
+
+def solve_pontryagin(
+    problem: OcpProblem,
+    start: Solution | Mapping,
+    segments: int = 1,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+) -> Solution:
+    """Solve ``problem`` by shooting on its Pontryagin conditions (docs/model.md §5).
+
+    Parameters
+    ----------
+    problem : OcpProblem
+        Minimum of ``∫ L ds`` with free final ``s``; every initial state fixed, final states
+        fixed or free. Bounds and path constraints are assumed inactive (and checked).
+    start : Solution or mapping
+        A solution whose ``samples`` carry ``"t"``, states, controls and ``"lambda_<state>"``,
+        a glide-family solution with ``lam`` (converted by
+        :func:`~brach_ocp.methods.pontryagin.starts.costates_from_glide_solution`), such
+        columns as a mapping, or a guess ``{"duration", "lambda_<state>"..., <control>...}``
+        at ``s = 0``.
+    segments : int
+        Shooting segments of equal length in ``s`` (1: single shooting).
+    tol : float
+        Newton tolerance on the max norm of the scaled residuals.
+    max_iter : int
+        Newton iterations.
+
+    Returns
+    -------
+    Solution
+        ``Status.SOLVED`` with ``samples`` (the independent variable, states, controls,
+        ``"lambda_<state>"``, ``"H"``) if the extremal verifies; otherwise ``NOT_CONVERGED``,
+        ``VERIFICATION_FAILED`` or ``SPEED_LIMIT`` and the reason in ``message``.
+
+    Raises
+    ------
+    ValueError
+        For ``segments < 1``, ``tol <= 0`` or ``max_iter < 1``.
+    """
+    if segments < 1 or not tol > 0 or max_iter < 1:
+        raise ValueError(
+            f"segments, tol, max_iter: expected >= 1, > 0, >= 1, got {segments}, {tol}, {max_iter}"
+        )
+    clock = time.perf_counter()
+    settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter)
+    fixed = tuple(name for name in problem.model.states if name in problem.final)
+    system = pontryagin_system(problem.model, fixed, settings)
+    data = system.data(problem)
+    try:
+        w0 = start_vector(system, problem, start)
+    except ValueError as error:
+        return _failure(problem, str(error), clock, segments)
+    except RuntimeError as error:
+        return _failure(problem, f"start: {casadi_message(error)}", clock, segments)
+    newton = _newton(system, w0, data)
+    if not newton.success:
+        return _failure(problem, newton.message, clock, segments, newton.iterations)
+    solution = _extremal(problem, system, newton, data)
+    solution.stats |= {"iterations": newton.iterations, "wall_time": time.perf_counter() - clock}
+    return solution
+
+
+def _newton(system: PontryaginSystem, w0: np.ndarray, data: np.ndarray) -> Newton:
+    """Run the rootfinder; CasADi errors and non-finite results become a failed call."""
+    rootfinder = system.rootfinder
+    try:
+        w = np.array(rootfinder(w0, data)).ravel()
+    except RuntimeError as error:
+        return Newton(w0, 0, False, f"Newton: {casadi_message(error)}")
+    stats = rootfinder.stats()
+    iterations = int(stats.get("iter_count", 0))
+    verdict = stats.get("return_status") or ("success" if stats.get("success") else "stopped")
+    message = f"Newton: {verdict} after {iterations} iterations"
+    success = bool(stats.get("success")) and bool(np.all(np.isfinite(w)))
+    return Newton(w, iterations, success, message)
+
+
+def _failure(problem, message: str, clock: float, segments: int, iterations: int = 0):
+    return failure(
+        problem,
+        METHOD,
+        Status.NOT_CONVERGED,
+        f"{_shooting_name(segments)}: {message}",
+        iterations=iterations,
+        wall_time=time.perf_counter() - clock,
+        segments=segments,
+    )
+
+
+def _shooting_name(segments: int) -> str:
+    return "single shooting" if segments == 1 else f"multiple shooting ({segments} segments)"
+
+
+def _extremal(problem: OcpProblem, system: PontryaginSystem, newton: Newton, data) -> Solution:
+    """Integrate the converged unknowns on the output grid, verify and wrap up."""
+    where = _shooting_name(system.segments)
+    try:
+        big_w, residual = system.trajectory(POINTS_PER_SEGMENT)(newton.w, data)
+        path = _path(problem, system, newton.w, np.array(big_w))
+    except RuntimeError as error:
+        return failure(problem, METHOD, Status.NOT_CONVERGED, f"{where}: {casadi_message(error)}")
+    checks = _checks(problem, path, np.array(residual).ravel())
+    status, verdict = _verdict(checks, system.settings.tol)
+    if status is Status.SOLVED:
+        verdict = f"{verdict} after {newton.iterations} Newton iterations"
+    return Solution(
+        problem=problem,
+        method=METHOD,
+        status=status,
+        message=f"{where}: {verdict}",
+        final_time=float(path["samples"][problem.model.independent.name][-1]),
+        stats={"segments": system.segments},
+        samples=path["samples"],
+        extras={"residual_norm": checks["residual"], "checks": checks, "w": newton.w},
+    )
+
+
+def _path(problem: OcpProblem, system: PontryaginSystem, w: np.ndarray, big_w: np.ndarray):
+    """Physical samples with ``H``, the scaled ``H_u`` and the scaled costates on the grid."""
+    n, points = system.segments, POINTS_PER_SEGMENT
+    scales = system.numeric_scales(problem.parameter_vector)
+    duration = float(system.unknowns.unpack(w)["duration"][0, 0])
+    sigma = np.tile(np.linspace(0.0, 1.0, points), n)
+    k = np.repeat(np.arange(n), points)
+    parameters = np.repeat(problem.parameter_vector[:, None], n * points, 1)
+    q = np.vstack([parameters, np.full(n * points, duration), k])
+    _, hamiltonian, h_u = system.scaled_rates.map(n * points)(sigma[None, :], big_w, q)
+    keep = np.ones(n * points, dtype=bool)
+    keep[points::points] = False  # a segment's first point repeats the previous one's last
+    n_z = system.n_z
+    offset = np.concatenate([scales["z_offset"], np.zeros(n_z), scales["u_offset"]])
+    scale = np.concatenate([scales["z_scale"], scales["lam_scale"], scales["u_scale"]])
+    physical = offset[:, None] + scale[:, None] * big_w[:, keep]
+    model = problem.model
+    names = [*model.states, *(f"lambda_{name}" for name in model.states), *model.controls]
+    s = float(scales["s_scale"][0]) * duration * (k + sigma) / n
+    samples = {model.independent.name: s[keep]}
+    samples |= {name: physical[row] for row, name in enumerate(names)}
+    samples["H"] = np.array(hamiltonian).ravel()[keep]
+    return {
+        "samples": samples,
+        "H_u": np.array(h_u)[:, keep],
+        "lam_scaled": big_w[n_z : 2 * n_z][:, keep],
+    }
+
+
+def _checks(problem: OcpProblem, path: dict, residual: np.ndarray) -> dict:
+    """The measured quantities of the verification (see the module docstring)."""
+    model, samples = problem.model, path["samples"]
+    integrals = model.first_integrals()
+    lam = path["lam_scaled"]
+    checks = {
+        "residual": float(np.max(np.abs(residual))),
+        "finite": bool(all(np.all(np.isfinite(column)) for column in samples.values())),
+        "H_u": float(np.max(np.abs(path["H_u"]))),
+        "costate_drift": {
+            name: float(np.max(np.abs(lam[row] - lam[row, 0])))
+            for row, name in enumerate(model.states)
+            if f"lambda_{name}" in integrals
+        },
+        "violations": _violations(problem, samples),
+    }
+    if "H" in integrals:
+        checks["H"] = float(np.max(np.abs(samples["H"])))
+    if "v" in model.states:
+        checks["min_v"] = float(np.min(samples["v"]))
+    return checks
+
+
+def _violations(problem: OcpProblem, samples: dict) -> list[str]:
+    """The bounds and path constraints of ``problem`` that the sampled path violates."""
+    bounds = {**problem.state_bounds, **problem.control_bounds}
+    found = [
+        f"{name} outside [{low:g}, {high:g}]"
+        for name, (low, high) in bounds.items()
+        if np.min(samples[name]) < low or np.max(samples[name]) > high
+    ]
+    model = problem.model
+    sym = model.symbols
+    for constraint in problem.path_constraints:
+        expression = constraint.expression(
+            sym["s"],
+            model.states.split(sym["z"]),
+            model.controls.split(sym["u"]),
+            model.parameters.split(sym["p"]),
+        )
+        function = ca.Function("path", [sym["s"], sym["z"], sym["u"], sym["p"]], [expression])
+        z = np.vstack([samples[name] for name in model.states])
+        u = np.vstack([samples[name] for name in model.controls])
+        points = z.shape[1]
+        parameters = np.repeat(problem.parameter_vector[:, None], points, 1)
+        values = np.array(
+            function.map(points)(samples[model.independent.name][None, :], z, u, parameters)
+        )
+        if np.min(values) < constraint.lower or np.max(values) > constraint.upper:
+            found.append(f"path constraint {constraint.name}")
+    return found
+
+
+def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
+    """The status and its reason from the measured checks, the first failure first."""
+    limit = max(RESIDUAL_SLACK * tol, NOISE_SLACK * INTEGRATOR_TOL)
+    residual = checks["residual"]
+    if not (checks["finite"] and math.isfinite(residual)):
+        return Status.NOT_CONVERGED, "non-finite values on the path"
+    if residual > limit:
+        return Status.NOT_CONVERGED, f"residual {residual:.3g} above {limit:.3g}"
+    if checks.get("min_v", 1.0) <= 0:
+        return Status.SPEED_LIMIT, "the speed reaches v <= 0 on the path"
+    measured = {"∂H/∂u": checks["H_u"]}
+    if "H" in checks:
+        measured["|H|"] = checks["H"]
+    measured |= {f"the drift of lambda_{k}": d for k, d in checks["costate_drift"].items()}
+    for what, value in measured.items():
+        if not value <= HAMILTONIAN_TOL:
+            return Status.VERIFICATION_FAILED, (
+                f"{what} reaches {value:.1e} on the path, more than {HAMILTONIAN_TOL:.0e}: "
+                "the path is not an extremal"
+            )
+    if checks["violations"]:
+        return Status.VERIFICATION_FAILED, (
+            f"{', '.join(checks['violations'])}: the method assumes inactive bounds and "
+            "path constraints, so this extremal does not solve the problem"
+        )
+    worst = max(measured.values())
+    return Status.SOLVED, f"residual {residual:.2e}, first integrals within {worst:.1e}"
+
+
+def casadi_message(error: Exception) -> str:
+    """A one-line account of a CasADi exception (the CVODES flag when there is one)."""
+    text = str(error)
+    flag = re.search(r"\b(CV_[A-Z_]+)\b", text)
+    if flag:
+        return f"integration failed (CVODES {flag.group(1)}: the path runs into a singularity)"
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return f"CasADi error ({lines[-1] if lines else type(error).__name__})"
