@@ -96,9 +96,7 @@ def test_costates_from_glide_solution_match_the_extremal(glide):
         scale = np.max(np.abs(extremal[name]))
         assert np.max(np.abs(converted[name] - extremal[name][0])) < COSTATE_RTOL * scale
     lam_v = np.interp(indirect.x, extremal["x"], extremal["lambda_v"])
-    assert np.max(np.abs(lam_v + indirect.lam * indirect.v)) < COSTATE_RTOL * np.max(
-        np.abs(lam_v)
-    )
+    assert np.max(np.abs(lam_v + indirect.lam * indirect.v)) < COSTATE_RTOL * np.max(np.abs(lam_v))
     # docs/model.md §4-§5: p_x = H = -(1 + λ v r)/(v s), with r constant, linear or quadratic
     r = np.array(problem.drag_law(indirect.v, problem.c)).ravel()
     s = np.sqrt(1 + indirect.slope**2)
@@ -182,3 +180,18 @@ def test_height_dependent_drag():
     assert relative(extremal.final_time, solved_by(fixed, "collocation").final_time) > (
         DIFFERENT_RTOL
     )
+
+
+def test_verdict_order():
+    """A converged path with ``v <= 0`` is a speed-limit failure, a drifting ``H`` not solved."""
+    from brach_ocp.methods.pontryagin.shooting import _verdict
+
+    good = {"residual": 1e-12, "finite": True, "H_u": 1e-12, "H": 1e-12}
+    good |= {"costate_drift": {"x": 0.0}, "violations": [], "min_v": 1.0}
+    assert _verdict(good, 1e-10)[0] is Status.SOLVED
+    assert _verdict(good | {"min_v": -1e-3}, 1e-10)[0] is Status.SPEED_LIMIT
+    assert _verdict(good | {"H": 1e-3}, 1e-10)[0] is Status.VERIFICATION_FAILED
+    assert _verdict(good | {"costate_drift": {"x": 1e-3}}, 1e-10)[0] is (
+        Status.VERIFICATION_FAILED
+    )
+    assert _verdict(good | {"residual": 1e-3}, 1e-10)[0] is Status.NOT_CONVERGED

@@ -30,6 +30,7 @@ from brach_ocp.methods.pontryagin.system import (
     PontryaginSystem,
     ShootingSettings,
     pontryagin_system,
+    quiet_casadi,
 )
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, Status, failure
@@ -106,18 +107,26 @@ def solve_pontryagin(
     settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter)
     fixed = tuple(name for name in problem.model.states if name in problem.final)
     system = pontryagin_system(problem.model, fixed, settings)
-    data = system.data(problem)
+    with quiet_casadi():
+        solution = _solve(problem, system, start, clock)
+    solution.stats["wall_time"] = time.perf_counter() - clock
+    return solution
+
+
+def _solve(problem: OcpProblem, system: PontryaginSystem, start, clock: float) -> Solution:
+    """Start, Newton, then the verified extremal or the reason of failure."""
+    data, segments = system.data(problem), system.segments
     try:
         w0 = start_vector(system, problem, start)
     except ValueError as error:
-        return _failure(problem, str(error), clock, segments)
+        return _failure(problem, str(error), segments)
     except RuntimeError as error:
-        return _failure(problem, f"start: {casadi_message(error)}", clock, segments)
+        return _failure(problem, f"start: {casadi_message(error)}", segments)
     newton = _newton(system, w0, data)
     if not newton.success:
-        return _failure(problem, newton.message, clock, segments, newton.iterations)
+        return _failure(problem, newton.message, segments, newton.iterations)
     solution = _extremal(problem, system, newton, data)
-    solution.stats |= {"iterations": newton.iterations, "wall_time": time.perf_counter() - clock}
+    solution.stats["iterations"] = newton.iterations
     return solution
 
 
@@ -136,14 +145,13 @@ def _newton(system: PontryaginSystem, w0: np.ndarray, data: np.ndarray) -> Newto
     return Newton(w, iterations, success, message)
 
 
-def _failure(problem, message: str, clock: float, segments: int, iterations: int = 0):
+def _failure(problem: OcpProblem, message: str, segments: int, iterations: int = 0) -> Solution:
     return failure(
         problem,
         METHOD,
         Status.NOT_CONVERGED,
         f"{_shooting_name(segments)}: {message}",
         iterations=iterations,
-        wall_time=time.perf_counter() - clock,
         segments=segments,
     )
 
@@ -159,7 +167,8 @@ def _extremal(problem: OcpProblem, system: PontryaginSystem, newton: Newton, dat
         big_w, residual = system.trajectory(POINTS_PER_SEGMENT)(newton.w, data)
         path = _path(problem, system, newton.w, np.array(big_w))
     except RuntimeError as error:
-        return failure(problem, METHOD, Status.NOT_CONVERGED, f"{where}: {casadi_message(error)}")
+        message = f"{where}: {casadi_message(error)}"
+        return failure(problem, METHOD, Status.NOT_CONVERGED, message, segments=system.segments)
     checks = _checks(problem, path, np.array(residual).ravel())
     status, verdict = _verdict(checks, system.settings.tol)
     if status is Status.SOLVED:

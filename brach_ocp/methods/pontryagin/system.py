@@ -23,6 +23,9 @@ problem of a model with the same fixed final states.
 
 from __future__ import annotations
 
+import contextlib
+import io
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import Any
@@ -44,6 +47,15 @@ CVODES_OPTIONS = {
     "disable_internal_warnings": True,
     "show_eval_warnings": False,
 }
+
+
+@contextlib.contextmanager
+def quiet_casadi() -> Iterator[None]:
+    """Discard what CasADi writes to ``sys.stderr`` while a failed evaluation unwinds (it
+    prints the inputs of every function on the way, whatever the options); the failure itself
+    still arrives as a ``RuntimeError`` or a rootfinder status."""
+    with contextlib.redirect_stderr(io.StringIO()):
+        yield
 
 
 @dataclass(frozen=True)
