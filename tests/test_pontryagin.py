@@ -191,7 +191,6 @@ def test_verdict_order():
     assert _verdict(good, 1e-10)[0] is Status.SOLVED
     assert _verdict(good | {"min_v": -1e-3}, 1e-10)[0] is Status.SPEED_LIMIT
     assert _verdict(good | {"H": 1e-3}, 1e-10)[0] is Status.VERIFICATION_FAILED
-    assert _verdict(good | {"costate_drift": {"x": 1e-3}}, 1e-10)[0] is (
-        Status.VERIFICATION_FAILED
-    )
+    drifting = good | {"costate_drift": {"x": 1e-3}}
+    assert _verdict(drifting, 1e-10)[0] is Status.VERIFICATION_FAILED
     assert _verdict(good | {"residual": 1e-3}, 1e-10)[0] is Status.NOT_CONVERGED
