@@ -108,12 +108,12 @@ def solve_pontryagin(
     fixed = tuple(name for name in problem.model.states if name in problem.final)
     system = pontryagin_system(problem.model, fixed, settings)
     with quiet_casadi():
-        solution = _solve(problem, system, start, clock)
+        solution = _solve(problem, system, start)
     solution.stats["wall_time"] = time.perf_counter() - clock
     return solution
 
 
-def _solve(problem: OcpProblem, system: PontryaginSystem, start, clock: float) -> Solution:
+def _solve(problem: OcpProblem, system: PontryaginSystem, start) -> Solution:
     """Start, Newton, then the verified extremal or the reason of failure."""
     data, segments = system.data(problem), system.segments
     try:
@@ -132,8 +132,8 @@ def _solve(problem: OcpProblem, system: PontryaginSystem, start, clock: float) -
 
 def _newton(system: PontryaginSystem, w0: np.ndarray, data: np.ndarray) -> Newton:
     """Run the rootfinder; CasADi errors and non-finite results become a failed call."""
-    rootfinder = system.rootfinder
     try:
+        rootfinder = system.rootfinder
         w = np.array(rootfinder(w0, data)).ravel()
     except RuntimeError as error:
         return Newton(w0, 0, False, f"Newton: {casadi_message(error)}")

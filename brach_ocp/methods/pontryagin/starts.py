@@ -146,13 +146,18 @@ def start_vector(system: PontryaginSystem, problem: OcpProblem, start: Solution 
     names = _w_names(model)
     values = np.vstack([np.interp(nodes, t, _column(samples, name)) for name in names])
     scaled = _scaled(system, problem, values, duration)
+    return _pack(system, scaled["w"][:, 0], scaled["duration"], scaled["w"][:, 1:])
+
+
+def _pack(system: PontryaginSystem, first: np.ndarray, duration: float, nodes: np.ndarray):
+    """The unknowns from the scaled ``W(0)``, ``T̂`` and the scaled node values."""
     n_z = system.n_z
     return system.unknowns.pack(
         {
-            "lam0": scaled["w"][n_z : 2 * n_z, :1],
-            "u0": scaled["w"][2 * n_z :, :1],
-            "duration": scaled["duration"],
-            "nodes": scaled["w"][:, 1:],
+            "lam0": first[n_z : 2 * n_z, None],
+            "u0": first[2 * n_z :, None],
+            "duration": duration,
+            "nodes": nodes,
         }
     )
 
@@ -189,9 +194,12 @@ def _propagated(system: PontryaginSystem, problem: OcpProblem, guess: Mapping) -
     missing = [name for name in entries if name not in guess]
     if missing:
         raise ValueError(f"start: expected guess entries {missing}, got {sorted(guess)}")
-    values = [float(guess[name]) for name in entries]
+    try:
+        values = [float(guess[name]) for name in entries]
+    except (TypeError, ValueError):
+        values = [math.nan]
     if not all(math.isfinite(value) for value in values):
-        raise ValueError(f"start: expected finite guess values, got {dict(guess)}")
+        raise ValueError(f"start: expected finite numbers in the guess, got {dict(guess)}")
     initial = [*model.states.pack(problem.initial), *values[1:]]
     scaled = _scaled(system, problem, np.array(initial)[:, None], values[0])
     state, nodes = scaled["w"][:, 0], []
@@ -199,12 +207,5 @@ def _propagated(system: PontryaginSystem, problem: OcpProblem, guess: Mapping) -
         q = np.concatenate([problem.parameter_vector, [scaled["duration"], k]])
         state = np.array(system.step(x0=state, p=q)["xf"]).ravel()
         nodes.append(state)
-    n_z = system.n_z
-    return system.unknowns.pack(
-        {
-            "lam0": scaled["w"][n_z : 2 * n_z, :1],
-            "u0": scaled["w"][2 * n_z :, :1],
-            "duration": scaled["duration"],
-            "nodes": np.array(nodes).T if nodes else np.zeros((system.n_w, 0)),
-        }
-    )
+    node_values = np.array(nodes).T if nodes else np.zeros((system.n_w, 0))
+    return _pack(system, scaled["w"][:, 0], scaled["duration"], node_values)
