@@ -20,6 +20,8 @@ from brach_ocp.methods.pontryagin import (
     glide_ocp_problem,
     solve_pontryagin,
 )
+from brach_ocp.model.ocp import NamedLayout, OptimalControlModel, Quantity
+from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Status
 
 #: Relative agreement of final times between methods and with the closed form.
@@ -194,3 +196,33 @@ def test_verdict_order():
     drifting = good | {"costate_drift": {"x": 1e-3}}
     assert _verdict(drifting, 1e-10)[0] is Status.VERIFICATION_FAILED
     assert _verdict(good | {"residual": 1e-3}, 1e-10)[0] is Status.NOT_CONVERGED
+
+
+def zermelo_model():
+    """Zermelo's boat: speed 1 through water flowing at ``w`` along x, heading ``θ``."""
+    return OptimalControlModel(
+        name="zermelo",
+        independent=Quantity("t", "s"),
+        states=NamedLayout((Quantity("x", "m"), Quantity("y", "m"))),
+        controls=NamedLayout((Quantity("theta", "rad"),)),
+        parameters=NamedLayout((Quantity("w", "m/s"),)),
+        rates=lambda t, z, u, p: {"x": ca.cos(u["theta"]) + p["w"], "y": ca.sin(u["theta"])},
+        cost=lambda t, z, u, p: 1,
+    )
+
+
+@pytest.mark.parametrize("segments", [1, 3])
+def test_a_model_outside_the_glide_family(segments):
+    """Fixed end: the straight course, ``|(x1 - w T, y1)| = T``; free ``y(T)``: ``λ_y = 0``."""
+    model, w = zermelo_model(), 0.5
+    guess = {"duration": 1.0, "theta": 0.5, "lambda_x": -0.5, "lambda_y": -0.5}
+    fixed = OcpProblem(model, {"w": w}, {"x": 0.0, "y": 0.0}, {"x": 1.0, "y": 1.0})
+    solution = solve_pontryagin(fixed, guess, segments=segments)
+    assert_extremal(solution)
+    exact = (-1.0 + math.sqrt(1.0 + 4 * (1 - w**2) * 2.0)) / (2 * (1 - w**2))
+    assert relative(solution.final_time, exact) < TIME_RTOL
+    free = replace(fixed, final={"x": 1.0})
+    solution = solve_pontryagin(free, guess, segments=segments)
+    assert_extremal(solution)
+    assert relative(solution.final_time, 1.0 / (1.0 + w)) < TIME_RTOL
+    assert np.max(np.abs(solution.samples["theta"])) < 1e-9
