@@ -21,7 +21,7 @@ from brach_ocp.methods.pontryagin import (
     solve_pontryagin,
 )
 from brach_ocp.model.ocp import NamedLayout, OptimalControlModel, Quantity
-from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
 from brach_ocp.solution import Status
 
 #: Relative agreement of final times between methods and with the closed form.
@@ -133,6 +133,12 @@ def test_failures_are_reported_not_raised(glide):
     bounded = replace(ocp, control_bounds={"theta": (-0.1, 0.1)})
     violated = solve_pontryagin(bounded, collocation)
     assert violated.status is Status.VERIFICATION_FAILED and "theta" in violated.message
+    floor = PathConstraint("floor", lambda t, z, u, p: z["y"], lower=problem.y0 - 1.0)
+    constrained = solve_pontryagin(replace(ocp, path_constraints=(floor,)), collocation)
+    assert constrained.status is Status.VERIFICATION_FAILED and "floor" in constrained.message
+    hurried = replace(ocp, duration_bounds=(0.0, 10.0), duration_guess=5.0)
+    late = solve_pontryagin(hurried, collocation)
+    assert late.status is Status.VERIFICATION_FAILED and "duration" in late.message
 
 
 @pytest.mark.parametrize("mu", [0.05, 0.2])

@@ -10,8 +10,8 @@ grid and accepts it only if it verifies:
 * where the model is autonomous, ``H`` is constant and zero (free final time, docs/model.md §5);
   the costate of every cyclic state is constant (``model.first_integrals()``);
 * a state named ``v`` stays positive (docs/model.md §10);
-* the state and control bounds and the path constraints of the problem hold: the method
-  assumes they are inactive, so a path that violates one is not the problem's solution.
+* the state and control bounds, the duration bounds and the path constraints of the problem
+  hold: the method assumes they are inactive, so a path that violates one does not solve it.
 """
 
 from __future__ import annotations
@@ -238,7 +238,7 @@ def _checks(problem: OcpProblem, path: dict, residual: np.ndarray) -> dict:
 
 
 def _violations(problem: OcpProblem, samples: dict) -> list[str]:
-    """The bounds and path constraints of ``problem`` that the sampled path violates."""
+    """The bounds, duration bounds and path constraints of ``problem`` the path violates."""
     bounds = {**problem.state_bounds, **problem.control_bounds}
     found = [
         f"{name} outside [{low:g}, {high:g}]"
@@ -246,6 +246,9 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
         if np.min(samples[name]) < low or np.max(samples[name]) > high
     ]
     model = problem.model
+    low, high = problem.duration_bounds
+    if not low <= samples[model.independent.name][-1] <= high:
+        found.append(f"the duration outside [{low:g}, {high:g}]")
     sym = model.symbols
     for constraint in problem.path_constraints:
         expression = constraint.expression(
