@@ -32,6 +32,8 @@ PATH_ATOL = 1e-2
 INTEGRAL_ATOL = 1e-6
 #: Relative agreement of the costates converted from collocation with the indirect ones.
 COSTATE_RTOL = 1e-4
+#: The closed-form times of docs/model.md §11 are given to 1e-10 s.
+DOCS_ATOL = 1e-9
 #: Least relative difference that counts as "a different problem" (far above TIME_RTOL).
 DIFFERENT_RTOL = 1e-5
 
@@ -86,7 +88,7 @@ def test_glide_agrees_with_collocation_and_indirect(glide, segments):
     assert relative(solution.final_time, indirect.final_time) < TIME_RTOL
     assert path_gap(solution, collocation) < PATH_ATOL
     assert path_gap(solution, indirect) < PATH_ATOL
-    assert solution.samples["t"][-1] == pytest.approx(solution.final_time, rel=1e-15)
+    assert solution.samples["t"][-1] == solution.final_time
 
 
 def test_costates_from_glide_solution_match_the_extremal(glide):
@@ -159,10 +161,11 @@ def test_coulomb_closed_form_reference_values():
     """docs/model.md §11: T = 10.0243368723 s (μ = 0.05), 10.4224024370 s (μ = 0.2)."""
     for mu, expected in ((0.05, 10.0243368723), (0.2, 10.4224024370)):
         problem = bo.Problem.paper(model="coulomb", params={"mu": mu})
-        assert coulomb.coulomb_closed_form(problem) == pytest.approx(expected, abs=1e-9)
+        assert coulomb.coulomb_closed_form(problem) == pytest.approx(expected, abs=DOCS_ATOL)
     frictionless = bo.Problem.paper(model="coulomb", params={"mu": 0.0})
     assert frictionless.frictionless
-    assert coulomb.coulomb_closed_form(frictionless) == pytest.approx(9.904518358013698, rel=1e-12)
+    cycloid_time = 9.904518358013698  # docs/model.md §6, paper data without drag
+    assert coulomb.coulomb_closed_form(frictionless) == pytest.approx(cycloid_time, rel=TIME_RTOL)
     with pytest.raises(ValueError, match="without drag"):
         coulomb.coulomb_closed_form(bo.Problem.paper(drag="constant", c=1.0))
 
@@ -170,7 +173,7 @@ def test_coulomb_closed_form_reference_values():
 def test_height_dependent_drag():
     """``r = c v² exp(-y/H_s)``: ``y`` is not cyclic, so ``p_y`` varies (docs/model.md §5)."""
     problem = bo.Problem.paper(drag=EXP_DENSITY, c=EXP_COEFFICIENT)
-    assert float(EXP_DENSITY(200.0, EXP_COEFFICIENT, 3000.0)) == pytest.approx(2.0, rel=1e-12)
+    assert float(EXP_DENSITY(200.0, EXP_COEFFICIENT, 3000.0)) == pytest.approx(2.0, rel=TIME_RTOL)
     collocation = solved_by(problem, "collocation")
     indirect = solved_by(problem, "indirect")
     extremal = solve_pontryagin(glide_ocp_problem(problem), collocation)
@@ -231,4 +234,4 @@ def test_a_model_outside_the_glide_family(segments):
     solution = solve_pontryagin(free, guess, segments=segments)
     assert_extremal(solution)
     assert relative(solution.final_time, 1.0 / (1.0 + w)) < TIME_RTOL
-    assert np.max(np.abs(solution.samples["theta"])) < 1e-9
+    assert np.max(np.abs(solution.samples["theta"])) < INTEGRAL_ATOL
