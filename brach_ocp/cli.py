@@ -20,9 +20,10 @@ import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
+from brach_ocp.model.glide import GLIDE_DATA
 from brach_ocp.model.problem import PAPER_DATA
 
-_PROBLEM_FIELDS = ("x0", "y0", "x1", "y1", "v0", "g")
+_PROBLEM_FIELDS = GLIDE_DATA
 #: Options whose value is a number, possibly negative (``--c -1e-4``).
 _NUMBER_OPTIONS = frozenset({"--c", *(f"--{name}" for name in _PROBLEM_FIELDS)})
 
@@ -391,6 +392,9 @@ def _run_command(args: argparse.Namespace) -> int:
     except WorkerError as error:
         stream.write(f"brach-ocp {args.command}: {error}\n")
         return 1
+    except BrokenPipeError:  # the reader of stdout left (``| head``): stop quietly, as SIGPIPE
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as error:  # a bug or a solver crash: one line, not a traceback
         first_line = (str(error).strip().splitlines() or [""])[-1][:300]
         stream.write(

@@ -19,6 +19,7 @@ never touch the caller's backend.
 from __future__ import annotations
 
 import math
+import uuid
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -177,7 +178,7 @@ def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
         paths = [results.figures / f"{name}.png", results.figures / f"{name}.pdf"]
         results.figures.mkdir(parents=True, exist_ok=True)
         for path in paths:
-            temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+            temporary = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:16]}.tmp{path.suffix}")
             figure.savefig(temporary, dpi=DPI)
             temporary.replace(path)
     return paths

@@ -331,7 +331,7 @@ def test_dask_without_its_extra_exits_2(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)
     out = tmp_path / "results"
     assert run("run", frictionless(tmp_path, "a", 200.0), "--out", out, "--dask", "local") == 2
-    assert "install brach-ocp[dask]" in capsys.readouterr().err
+    assert 'pip install ".[dask]"' in capsys.readouterr().err
     assert not out.exists()
 
 
@@ -606,3 +606,4 @@ def test_the_same_config_started_twice_into_one_folder(tmp_path):
     assert f"in use by another brach-ocp run (pid {first.pid} on " in second.stderr
     assert first.wait() == 0 and first.stderr.read() == ""
     assert len(raw_summary(out)) == 150 and (out / "figures" / "trends.png").exists()
+

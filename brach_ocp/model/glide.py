@@ -29,6 +29,10 @@ GLIDE_PARAMETERS = NamedLayout(
     )
 )
 
+#: The glide's problem data besides the drag coefficient (a config's ``problem:`` section, the
+#: CLI's problem flags); ``c`` is swept.
+GLIDE_DATA = tuple(name for name in GLIDE_PARAMETERS if name != "c")
+
 GLIDE_STATES = NamedLayout(
     (
         Quantity("x", "m", "range"),

@@ -28,8 +28,10 @@ from typing import Any
 import numpy as np
 
 from brach_ocp.methods import METHODS
+from brach_ocp.methods.base import method_names
 from brach_ocp.methods.options import parse_options
 from brach_ocp.model.drag import DRAG_LAWS
+from brach_ocp.model.glide import GLIDE_DATA
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.checker import Checker, join, show
 from brach_ocp.studies.config_yaml import ConfigError, load_yaml, parse_value, read_config_text
@@ -37,9 +39,7 @@ from brach_ocp.studies.study_config import DEFAULT_BLOCK_SIZE, StudyConfig, Swee
 
 __all__ = [
     "DEFAULT_BLOCK_SIZE",
-    "DIRECT_METHODS",
     "FIGURES",
-    "FRICTIONLESS_ONLY",
     "MAX_COUNT",
     "ConfigError",
     "StudyConfig",
@@ -51,15 +51,11 @@ __all__ = [
 
 #: Figures a config may ask for (see :mod:`brach_ocp.plotting`).
 FIGURES = ("paths", "direct_vs_indirect", "trends", "multiplier")
-#: Methods that count as "direct" for the direct-versus-indirect figures.
-DIRECT_METHODS = ("collocation", "multiple_shooting")
-#: Methods that solve only the frictionless problem.
-FRICTIONLESS_ONLY = ("analytic",)
 #: Largest number of coefficients one range may generate.
 MAX_COUNT = 100_000
 
 _TOP_KEYS = ("title", "problem", "sweeps", "methods", "compare", "figures", "output", "block_size")
-_PROBLEM_KEYS = ("x0", "y0", "x1", "y1", "v0", "g")
+_PROBLEM_KEYS = GLIDE_DATA
 #: Problem fields with a default in :class:`Problem` (the others must be given).
 _PROBLEM_DEFAULTS = {
     f.name: f.default
@@ -265,7 +261,7 @@ def _methods(check: Checker, value: Any, sweeps: tuple[Sweep, ...]) -> dict[str,
         resolved = _method_options(check, f"methods.{name}", name, options)
         if resolved is not None:
             methods[name] = resolved
-        if name in FRICTIONLESS_ONLY and dragged:
+        if METHODS[name].capabilities.frictionless_only and dragged:
             laws = ", ".join(dragged)
             check.error(
                 f"methods.{name}",
@@ -320,9 +316,10 @@ def _figures(check: Checker, value: Any, methods: dict) -> tuple[str, ...]:
     for index, name in enumerate(value):
         figure = check.string(f"figures[{index}]", name, FIGURES)
         if figure in ("direct_vs_indirect", "multiplier") and not (
-            "indirect" in methods and any(m in methods for m in DIRECT_METHODS)
+            any(m in methods for m in method_names(kind="indirect"))
+            and any(m in methods for m in method_names(kind="direct"))
         ):
-            direct = ", ".join(DIRECT_METHODS)
+            direct = ", ".join(method_names(kind="direct"))
             check.error(
                 f"figures[{index}]",
                 f"figure {figure!r} needs methods 'indirect' and one of {direct}",

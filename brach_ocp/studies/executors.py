@@ -68,7 +68,8 @@ def dask_client(address: str, workers: int) -> tuple[Any, Any]:
         from distributed import Client, LocalCluster
     except ImportError:
         raise StudyError(
-            "--dask needs dask.distributed: install brach-ocp[dask] (pip install 'brach-ocp[dask]')"
+            "--dask needs dask.distributed: install the dask extra "
+            '(pip install ".[dask]" in the repository)'
         ) from None
     if address == "local":
         cluster = LocalCluster(

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from brach_ocp.api import solve
+from brach_ocp.model.glide import GLIDE_PARAMETERS
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 from brach_ocp.studies.plan import Case
@@ -52,7 +53,7 @@ def pack_warm(solution: Solution) -> bytes:
     """
     problem = solution.problem
     fields = {
-        **{k: getattr(problem, k) for k in ("x0", "y0", "x1", "y1", "v0", "g", "c")},
+        **{k: getattr(problem, k) for k in GLIDE_PARAMETERS},
         "drag": problem.drag_name,
     }
     state = copy.copy(solution)
