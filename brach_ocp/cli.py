@@ -206,9 +206,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         ],
         ["method", solution.method],
         ["status", str(solution.status)],
-        ["final time", f"{solution.final_time:.12g} s"],
-        ["lowest point", f"x = {low_x:.7g} m, y = {low_y:.9g} m"],
-        ["final speed", f"{solution.final_speed:.9g} m/s"],
+        *(
+            [
+                ["final time", f"{solution.final_time:.12g} s"],
+                ["lowest point", f"x = {low_x:.7g} m, y = {low_y:.9g} m"],
+                ["final speed", f"{solution.final_speed:.9g} m/s"],
+            ]
+            if solution.success  # a failed answer shows its status, not numbers
+            else [["meaning", solution.status.meaning]]
+        ),
         ["iterations", str(solution.iterations)],
         ["wall time", f"{solution.wall_time * 1e3:.3g} ms"],
         ["message", solution.message],

@@ -607,3 +607,10 @@ def test_the_same_config_started_twice_into_one_folder(tmp_path):
     assert first.wait() == 0 and first.stderr.read() == ""
     assert len(raw_summary(out)) == 150 and (out / "figures" / "trends.png").exists()
 
+
+
+def test_a_failed_solve_shows_its_status_and_no_numbers(capsys):
+    assert run("solve", "--x1", "1e-6", "--method", "analytic") == 1
+    shown = capsys.readouterr().out
+    assert "verification_failed" in shown and "final time" not in shown
+    assert bo.Status.VERIFICATION_FAILED.meaning in shown

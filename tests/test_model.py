@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from references import (
+    COLLOCATION_CYCLOID_TIME,
     PAPER_CYCLOID_LOWEST_Y,
     PAPER_CYCLOID_RADIUS,
     PAPER_CYCLOID_TIME,
@@ -109,3 +110,12 @@ def test_energy_height_pre_check():
 def test_casadi_symbols_accepted_by_user_law():
     law = bo.custom_drag_law(lambda v, c: c * ca.sqrt(v))
     assert float(law(4.0, 3.0)) == pytest.approx(6.0, rel=ROUND_OFF)
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e-9, -1e-9])
+def test_closed_form_with_the_target_at_or_next_to_the_trough(offset):
+    # from rest, (0, 200/π) to (100, 0): P1 is the cycloid's lowest point (end angle π)
+    problem = bo.Problem(x0=0, y0=200 / np.pi, x1=100 * (1 + offset), y1=0, v0=0, g=G)
+    exact, direct = bo.solve(problem, "analytic"), bo.solve(problem, "collocation")
+    assert exact.success and direct.success
+    assert exact.final_time == pytest.approx(direct.final_time, rel=COLLOCATION_CYCLOID_TIME)

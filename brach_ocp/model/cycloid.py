@@ -133,32 +133,49 @@ def _half_angle_phi(drop, a):
     return 2 * np.arctan2(np.sqrt(share), np.sqrt(1 - share))
 
 
-def _branch_phis(a: np.ndarray, drop0: float, drop1: float, branch: tuple[bool, bool]):
-    """``φ0, φ1`` on the chosen branches (False: before the trough, True: after)."""
-    alpha0, alpha1 = _half_angle_phi(drop0, a), _half_angle_phi(drop1, a)
-    phi0 = np.where(branch[0], 2 * np.pi - alpha0, alpha0)
-    phi1 = np.where(branch[1], 2 * np.pi - alpha1, alpha1)
-    return phi0, phi1
+def _radius(phi1, drop1):
+    """``a`` with ``a (1 - cos φ1) = drop1``, i.e. ``a = drop1 / (2 sin²(φ1/2))``."""
+    return drop1 / (2 * np.sin(0.5 * phi1) ** 2)
 
 
-def _span_error(a, drop0, drop1, branch, length):
-    phi0, phi1 = _branch_phis(a, drop0, drop1, branch)
-    valid = phi1 >= phi0
-    return np.where(valid, a * _rolled_between(phi0, phi1) - length, np.nan)
+def _start_phi(a, drop0, after_trough: bool):
+    """``φ0`` before (``after_trough`` False) or after the trough, for radius ``a``."""
+    alpha0 = _half_angle_phi(drop0, a)
+    return 2 * np.pi - alpha0 if after_trough else alpha0
 
 
-def _roots(drop0, drop1, branch, length):
-    """All radii ``a`` on one branch where the arc spans ``length``."""
+def _span_error(phi1, drop0, drop1, after_trough: bool, length):
+    """Span of the arc ending at ``φ1`` minus ``length`` (nan where no such arc exists).
+
+    The end angle ``φ1`` is the unknown, not the radius: ``a(φ1)`` is flat at the trough
+    (``φ1 = π``), where a search in ``a`` loses half the digits of ``φ1``.
+    """
+    a = _radius(phi1, drop1)
+    phi0 = _start_phi(a, drop0, after_trough)
+    valid = (phi1 >= phi0) & (2 * a >= drop0)
+    with np.errstate(invalid="ignore"):
+        return np.where(valid, a * _rolled_between(phi0, phi1) - length, np.nan)
+
+
+def _end_angle_grid(drop0, drop1):
+    """End angles ``φ1`` in ``(0, 2π)`` of radii from ``a_min`` to ``1e40 a_min``, both sides
+    of the trough (``φ1 = π`` included)."""
     a_min = 0.5 * max(drop0, drop1)
-    grid = a_min * np.logspace(0, _SCAN_DECADES, _SCAN_POINTS)
-    error = _span_error(grid, drop0, drop1, branch, length)
-    roots = []
+    alpha = _half_angle_phi(drop1, a_min * np.logspace(0, _SCAN_DECADES, _SCAN_POINTS))
+    return np.unique(np.concatenate([alpha, 2 * np.pi - alpha]))
+
+
+def _roots(drop0, drop1, after_trough: bool, length):
+    """All end angles ``φ1`` where the arc (start before or after the trough) spans ``length``."""
+    grid = _end_angle_grid(drop0, drop1)
+    error = _span_error(grid, drop0, drop1, after_trough, length)
+    roots = [float(phi) for phi in grid[error == 0]]
     for k in np.flatnonzero(np.sign(error[:-1]) * np.sign(error[1:]) < 0):
         low, high = grid[k], grid[k + 1]
         low_sign = np.sign(error[k])
         for _ in range(_BISECTIONS):
             mid = 0.5 * (low + high)
-            if np.sign(_span_error(mid, drop0, drop1, branch, length)) == low_sign:
+            if np.sign(_span_error(mid, drop0, drop1, after_trough, length)) == low_sign:
                 low = mid
             else:
                 high = mid
@@ -171,8 +188,8 @@ def _roots(drop0, drop1, branch, length):
 def solve_cycloid(problem: Problem) -> Cycloid:
     """The frictionless extremal through ``P0`` and ``P1`` with initial speed ``v0``.
 
-    Solves ``y(φ0) = y0``, ``y(φ1) = y1``, ``x(φ1) - x(φ0) = x1 - x0`` over the three branch
-    combinations (both before the trough, across it, both after) and returns the fastest arc.
+    Solves ``y(φ0) = y0``, ``y(φ1) = y1``, ``x(φ1) - x(φ0) = x1 - x0`` for the end angle
+    ``φ1 ∈ (0, 2π)`` with the start before or after the trough, and returns the fastest arc.
 
     Raises
     ------
@@ -184,9 +201,10 @@ def solve_cycloid(problem: Problem) -> Cycloid:
     if drop1 <= 0:
         raise ValueError(f"y1: expected a target below the energy height {e:g}, got {problem.y1}")
     best = None
-    for branch in ((False, False), (False, True), (True, True)):
-        for a in _roots(drop0, drop1, branch, problem.length):
-            phi0, phi1 = (float(p) for p in _branch_phis(np.array(a), drop0, drop1, branch))
+    for after_trough in (False, True):
+        for phi1 in _roots(drop0, drop1, after_trough, problem.length):
+            a = float(_radius(phi1, drop1))
+            phi0 = float(_start_phi(a, drop0, after_trough))
             time = np.sqrt(a / problem.g) * (phi1 - phi0)
             if best is None or time < best[0]:
                 best = (time, a, phi0, phi1)
