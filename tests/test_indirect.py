@@ -229,3 +229,12 @@ def test_zero_initial_speed_is_reported_not_raised():
 def test_bad_options_raise(options, error, match):
     with pytest.raises(error, match=match):
         bo.solve(bo.Problem.paper(), "indirect", **options)
+
+
+def test_casadi_dumps_stay_hidden_unless_verbose(capsys):
+    # near the constant-drag limit the shooting integrations fail on the way to the answer
+    problem = paper_problem("constant", 9.9)
+    bo.solve(problem, "indirect")
+    assert "Input 0" not in capsys.readouterr().err
+    bo.solve(problem, "indirect", verbose=True)
+    assert "Input 0" in capsys.readouterr().err
