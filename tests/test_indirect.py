@@ -13,6 +13,7 @@ from references import (
     DIRECT_INDIRECT_PATH,
     DIRECT_INDIRECT_TIME,
     PAPER_CASES,
+    paper_problem,
 )
 
 import brach_ocp as bo
