@@ -146,3 +146,14 @@ def test_text_table_lists_methods_pairs_and_failures():
 def test_bad_input_raises(methods, options, error, match):
     with pytest.raises(error, match=match):
         compare(bo.Problem.paper(), methods, options)
+
+
+def test_a_vertical_start_is_compared_along_time():
+    # the classic problem from rest starts vertically: samples at one x are at different
+    # places of the two paths, samples at one t are not
+    benchmark = bo.Problem.benchmark()
+    a = Track.of(bo.solve(benchmark, "collocation"))
+    b = Track.of(bo.solve(benchmark, "multiple_shooting"))
+    metrics = agreement(a, b)
+    assert metrics["max_dy"] <= CYCLOID_PATH and metrics["max_dv"] <= CYCLOID_PATH
+    assert metrics["max_dlam_rel"] <= DIRECT_INDIRECT_LAMBDA

@@ -43,6 +43,8 @@ class Track(NamedTuple):
     v: np.ndarray
     lam: np.ndarray | None
     exact: Callable[[np.ndarray], dict[str, np.ndarray]] | None = None
+    t: np.ndarray | None = None
+    slope: np.ndarray | None = None
 
     @classmethod
     def of(cls, solution: Solution) -> Track:
@@ -57,6 +59,8 @@ class Track(NamedTuple):
             solution.v,
             solution.lam,
             exact,
+            solution.t,
+            solution.slope,
         )
 
 
@@ -81,41 +85,74 @@ def cubic_interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     return result
 
 
+#: ``λ ~ s / v³`` is singular where the speed vanishes (a start from rest): it is compared only
+#: where both speeds are at least this share of the largest.
+SLOW_SHARE = 0.25
+#: Steepest slope ``|dy/dx|`` for which two paths are compared along ``x``; steeper paths (a
+#: start from rest is vertical) are compared along the time ``t``, where samples at one
+#: abscissa are at the same place of both paths.
+STEEP_SLOPE = 10.0
+
+
+def _abscissa(a: Track, b: Track) -> str:
+    """``"x"`` for two graphs of moderate slope, else ``"t"`` where both have times."""
+    def usable(track: Track, name: str) -> bool:
+        values = getattr(track, name)
+        return values is not None and len(values) >= 2 and bool(np.all(np.diff(values) > 0))
+
+    steep = any(
+        track.slope is not None and len(track.slope) and np.max(np.abs(track.slope)) > STEEP_SLOPE
+        for track in (a, b)
+    )
+    if steep and usable(a, "t") and usable(b, "t"):
+        return "t"
+    return "x"
+
+
 def common_grid(
     a: Track, b: Track
 ) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]] | None:
     """The common grid of two tracks and each quantity of both on it.
 
-    The grid is the samples of the coarser track (or of the one without an exact evaluator)
-    inside the overlap of the two ``x`` ranges.
+    The abscissa is ``x``, or the time ``t`` where a path is steep (:func:`_abscissa`). The
+    grid is the samples of the coarser track (or of the one without an exact evaluator, which
+    is used along ``x`` only) inside the overlap of the two ranges.
 
-    Returns ``None`` when either has no samples, ``x`` is not strictly increasing (a path
-    that turns back, possible in the time form), or the ranges do not overlap. Otherwise
+    Returns ``None`` when either has no samples, the abscissa is not strictly increasing (a
+    path that turns back, possible in the time form), or the ranges do not overlap. Otherwise
     ``(grid, {"y": (ya, yb), "v": (va, vb), "lam": (la, lb)})`` (``lam`` only if both have it).
     """
+    along = _abscissa(a, b)
+    axis = {id(track): np.asarray(getattr(track, along)) for track in (a, b)}
     for track in (a, b):
-        if len(track.x) < 2 or not np.all(np.diff(track.x) > 0):
+        if len(axis[id(track)]) < 2 or not np.all(np.diff(axis[id(track)]) > 0):
             return None
-    low, high = max(a.x[0], b.x[0]), min(a.x[-1], b.x[-1])
+    low = max(axis[id(a)][0], axis[id(b)][0])
+    high = min(axis[id(a)][-1], axis[id(b)][-1])
     if not high > low:
         return None
-    if b.exact is not None and a.exact is None:
+    exact_of = {id(t): t.exact if along == "x" else None for t in (a, b)}
+    if exact_of[id(b)] is not None and exact_of[id(a)] is None:
         coarse, fine = a, b
-    elif a.exact is not None and b.exact is None:
+    elif exact_of[id(a)] is not None and exact_of[id(b)] is None:
         coarse, fine = b, a
     else:
-        coarse, fine = (a, b) if len(a.x) <= len(b.x) else (b, a)
-    inside = (coarse.x >= low) & (coarse.x <= high)
-    grid = coarse.x[inside]
+        coarse, fine = (a, b) if len(axis[id(a)]) <= len(axis[id(b)]) else (b, a)
+    inside = (axis[id(coarse)] >= low) & (axis[id(coarse)] <= high)
+    grid = axis[id(coarse)][inside]
     names = ["y", "v"] + (["lam"] if a.lam is not None and b.lam is not None else [])
-    exact = fine.exact(grid) if fine.exact is not None else None
+    exact = exact_of[id(fine)](grid) if exact_of[id(fine)] is not None else None
     values = {}
     for name in names:
         on_coarse = np.asarray(getattr(coarse, name))[inside]
         if exact is not None:
             on_fine = np.asarray(exact[name])
         else:
-            on_fine = cubic_interp(grid, fine.x, np.asarray(getattr(fine, name)))
+            samples = np.asarray(getattr(fine, name), dtype=float)
+            if name == "lam":  # singular where v -> 0: keep it out of the interpolation
+                speed = np.asarray(fine.v)
+                samples = np.where(speed >= SLOW_SHARE * np.max(speed), samples, np.nan)
+            on_fine = cubic_interp(grid, axis[id(fine)], samples)
         values[name] = (on_coarse, on_fine) if coarse is a else (on_fine, on_coarse)
     return grid, values
 
@@ -141,7 +178,9 @@ def agreement(a: Track, b: Track) -> dict[str, float]:
     metrics["max_dv"] = float(np.max(np.abs(values["v"][0] - values["v"][1])))
     if "lam" in values:
         la, lb = values["lam"]
-        finite = np.isfinite(la) & np.isfinite(lb)
+        va, vb = values["v"]
+        moving = np.minimum(va, vb) >= SLOW_SHARE * max(np.max(va), np.max(vb))
+        finite = np.isfinite(la) & np.isfinite(lb) & moving
         if np.any(finite):
             scale = max(np.max(np.abs(la[finite])), np.max(np.abs(lb[finite])))
             metrics["max_dlam"] = float(np.max(np.abs(la[finite] - lb[finite])))
