@@ -109,6 +109,16 @@ def _abscissa(a: Track, b: Track) -> str:
     return "x"
 
 
+def _masked(track: Track, name: str, along: str) -> np.ndarray:
+    """The samples of ``name``; along ``t``, ``λ`` is NaN where the speed is below
+    :data:`SLOW_SHARE` of its largest (``λ ~ s / v³`` is singular at a start from rest)."""
+    samples = np.asarray(getattr(track, name), dtype=float)
+    if name != "lam" or along != "t":
+        return samples
+    speed = np.asarray(track.v, dtype=float)
+    return np.where(speed >= SLOW_SHARE * np.max(speed), samples, np.nan)
+
+
 def common_grid(
     a: Track, b: Track
 ) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]] | None:
@@ -144,15 +154,11 @@ def common_grid(
     exact = exact_of[id(fine)](grid) if exact_of[id(fine)] is not None else None
     values = {}
     for name in names:
-        on_coarse = np.asarray(getattr(coarse, name))[inside]
+        on_coarse = _masked(coarse, name, along)[inside]
         if exact is not None:
             on_fine = np.asarray(exact[name])
         else:
-            samples = np.asarray(getattr(fine, name), dtype=float)
-            if name == "lam":  # singular where v -> 0: keep it out of the interpolation
-                speed = np.asarray(fine.v)
-                samples = np.where(speed >= SLOW_SHARE * np.max(speed), samples, np.nan)
-            on_fine = cubic_interp(grid, axis[id(fine)], samples)
+            on_fine = cubic_interp(grid, axis[id(fine)], _masked(fine, name, along))
         values[name] = (on_coarse, on_fine) if coarse is a else (on_fine, on_coarse)
     return grid, values
 
@@ -178,9 +184,7 @@ def agreement(a: Track, b: Track) -> dict[str, float]:
     metrics["max_dv"] = float(np.max(np.abs(values["v"][0] - values["v"][1])))
     if "lam" in values:
         la, lb = values["lam"]
-        va, vb = values["v"]
-        moving = np.minimum(va, vb) >= SLOW_SHARE * max(np.max(va), np.max(vb))
-        finite = np.isfinite(la) & np.isfinite(lb) & moving
+        finite = np.isfinite(la) & np.isfinite(lb)
         if np.any(finite):
             scale = max(np.max(np.abs(la[finite])), np.max(np.abs(lb[finite])))
             metrics["max_dlam"] = float(np.max(np.abs(la[finite] - lb[finite])))
