@@ -7,38 +7,59 @@ from hypothesis import strategies as st
 from references import paper_problem
 
 import brach_ocp as bo
-from brach_ocp.model.space import random_problem
+from brach_ocp.model.feasibility import energy_precheck
+from brach_ocp.model.space import COEFFICIENT_DECADES
 
 AGREEMENT_TOL = 1e-6  # a verified success against a second method, relative
 BOUNDARY_TOL = 1e-9  # relative to the length scale: end heights of a success
 DEFAULT_ACCURACY = 1e-8  # collocation's default final-time accuracy
 EXAMPLES = 30  # bounded so that CI stays fast
 
-FAILURES = {
-    bo.Status.INFEASIBLE_ENERGY,
-    bo.Status.INFEASIBLE_DRAG,
-    bo.Status.SPEED_LIMIT,
-    bo.Status.VERTICAL_TANGENT,
-    bo.Status.SOLVER_FAILED,
-    bo.Status.NOT_CONVERGED,
-    bo.Status.VERIFICATION_FAILED,
-    bo.Status.UNSUPPORTED,
-}
+#: A failure is one of these, with a message; SOLVED is a success, never a failure status.
+FAILURES = set(bo.Status) - {bo.Status.SOLVED}
+#: Statuses that say the problem itself has no solution: only the energy pre-check gives them.
+INFEASIBLE = {bo.Status.INFEASIBLE_ENERGY, bo.Status.INFEASIBLE_DRAG}
+#: Least share of problems that are feasible by construction which collocation must solve.
+FEASIBLE_SUCCESS_RATE = 0.9
+FEASIBLE_EXAMPLES = 20
+
+
+@st.composite
+def problems(draw, feasible: bool = False):
+    """A problem of the space of ``brach_ocp.model.space``, field by field.
+
+    ``feasible``: a start with speed, a target below it and, with drag, a coefficient at most
+    a tenth of what the energy argument allows (docs/model.md §10), so that a path exists.
+    """
+    length = 10 ** draw(st.floats(1.0, np.log10(5e4)))
+    g = draw(st.floats(1.0, 25.0))
+    v0 = draw(st.floats(1.0, 500.0) if feasible else st.one_of(st.just(0.0), st.floats(0, 500)))
+    rise = v0**2 / (2 * g)
+    top = -0.05 * length if feasible else rise + 0.2 * length
+    y1 = draw(st.floats(-2 * length, top))
+    law = draw(st.sampled_from(["none", *COEFFICIENT_DECADES]))
+    if law == "none":
+        return bo.Problem(x0=0.0, y0=0.0, x1=length, y1=y1, v0=v0, g=g)
+    low, high = COEFFICIENT_DECADES[law]
+    if feasible:  # r(v) at the frictionless top speed times the chord stays below the energy
+        energy = v0**2 / 2 + g * (0.0 - y1)
+        chord = np.hypot(length, y1)
+        speed = np.sqrt(2 * energy)
+        power = {"constant": 0, "linear": 1, "quadratic": 2}[law]
+        high = min(high, np.log10(0.1 * energy / (chord * speed**power)))
+        low = min(low, high - 1)
+    c = 10 ** draw(st.floats(low, high))
+    return bo.Problem(x0=0.0, y0=0.0, x1=length, y1=y1, v0=v0, g=g, drag=law, c=c)
 
 
 def property_test(examples: int):
-    """Hypothesis over problem seeds: fixed seed, bounded examples, no deadline."""
-
-    def decorate(test):
-        seeds = given(st.integers(min_value=0, max_value=2**32 - 1))(test)
-        return settings(
-            max_examples=examples,
-            derandomize=True,
-            deadline=None,
-            suppress_health_check=[HealthCheck.too_slow],
-        )(seeds)
-
-    return decorate
+    """Hypothesis settings of these tests: fixed seed, bounded examples, no deadline."""
+    return settings(
+        max_examples=examples,
+        derandomize=True,
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    )
 
 
 def other_form(solution):
@@ -60,6 +81,8 @@ def second_method(problem, solution):
 def assert_verified_or_clear(problem, solution):
     if not solution.success:
         assert solution.status in FAILURES and solution.message
+        infeasible = energy_precheck(problem) is not None
+        assert (solution.status in INFEASIBLE) == infeasible, solution.message
         return
     assert np.all(solution.v[1:] > 0) and np.all(np.isfinite(solution.y))
     scale = problem.length + abs(problem.y1 - problem.y0)
@@ -69,8 +92,8 @@ def assert_verified_or_clear(problem, solution):
 
 
 @property_test(EXAMPLES)
-def test_every_result_is_verified_or_a_clear_failure(seed):
-    problem = random_problem(np.random.default_rng(seed))
+@given(problems())
+def test_every_result_is_verified_or_a_clear_failure(problem):
     solution = bo.solve(problem, "collocation")
     assert_verified_or_clear(problem, solution)
     if solution.success:
@@ -145,8 +168,8 @@ SPLINE_BOUND_TOL = 1e-9  # the spline time bounds the optimum from above, to int
 
 
 @property_test(METHODS_EXAMPLES)
-def test_no_method_raises_and_successes_agree(seed):
-    problem = random_problem(np.random.default_rng(seed))
+@given(problems())
+def test_no_method_raises_and_successes_agree(problem):
     reference = bo.solve(problem, "collocation")
     for method in ("multiple_shooting", "indirect", "analytic", "spline"):
         solution = bo.solve(problem, method)
@@ -157,3 +180,22 @@ def test_no_method_raises_and_successes_agree(seed):
             assert solution.final_time >= reference.final_time * (1 - SPLINE_BOUND_TOL)
         else:
             assert solution.final_time == pytest.approx(reference.final_time, rel=AGREEMENT_TOL)
+
+
+def test_problems_feasible_by_construction_are_solved_and_agree():
+    outcomes = []
+
+    @property_test(FEASIBLE_EXAMPLES)
+    @given(problems(feasible=True))
+    def solve_one(problem):
+        solution = bo.solve(problem, "collocation")
+        assert_verified_or_clear(problem, solution)
+        assert energy_precheck(problem) is None
+        outcomes.append(solution.success)
+        if solution.success:
+            second = second_method(problem, solution)
+            assert second.final_time == pytest.approx(solution.final_time, rel=AGREEMENT_TOL)
+
+    solve_one()
+    assert len(outcomes) >= FEASIBLE_EXAMPLES // 2
+    assert np.mean(outcomes) >= FEASIBLE_SUCCESS_RATE, outcomes

@@ -37,6 +37,7 @@ set.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, replace
 from functools import cache, lru_cache
@@ -329,7 +330,9 @@ class SplineTranscription:
             candidates = [("path", np.interp(x, warm.x, warm.y))]
         else:
             chord = np.interp(x, [problem.x0, problem.x1], [problem.y0, problem.y1])
-            candidates = [("cycloid", solve_cycloid(problem).sample(x)["y"]), ("chord", chord)]
+            candidates = [("chord", chord)]
+            with contextlib.suppress(ValueError):  # no cycloid through both points: the chord
+                candidates.insert(0, ("cycloid", solve_cycloid(problem).sample(x)["y"]))
         for kind, y in candidates:
             blocks, slow = self._blocks(problem, (y - problem.y0) / problem.length)
             if not slow:

@@ -152,7 +152,7 @@ def _span_error(phi1, drop0, drop1, after_trough: bool, length):
     """
     a = _radius(phi1, drop1)
     phi0 = _start_phi(a, drop0, after_trough)
-    valid = (phi1 >= phi0) & (2 * a >= drop0)
+    valid = (phi1 >= phi0) & (2 * a >= drop0 * (1 - 8 * np.finfo(float).eps))  # round-off at a_min
     with np.errstate(invalid="ignore"):
         return np.where(valid, a * _rolled_between(phi0, phi1) - length, np.nan)
 

@@ -72,7 +72,11 @@ def continuation(problem: Problem, settings: ShootingSettings, max_calls: int) -
         homotopy = problem.with_(drag=homotopy_law(law, problem.c)).time_model
         system = shooting_system(homotopy, settings)
         target, name = 1.0, "sigma"
-    history = [(0.0, system.pack(problem, solve_cycloid(problem).sample))]
+    try:
+        history = [(0.0, system.pack(problem, solve_cycloid(problem).sample))]
+    except ValueError as error:  # no frictionless extremal to start from
+        message = f"continuation has no cycloid to start from ({error})"
+        return Attempt("", "continuation", Root(np.zeros(0), np.zeros(0), 0, False, message), 0)
     accepted, iterations, calls = [], 0, 0
     step, root = target, None
     while calls < max_calls:
