@@ -1,0 +1,379 @@
+"""Direct collocation of any :class:`~brach_ocp.model.ocp_problem.OcpProblem`, solved by Ipopt.
+
+On a uniform mesh of ``N`` intervals in ``τ = t / t_f``, each state is a polynomial of degree
+``d`` per interval through its node value and ``d`` Legendre points, where the scaled
+dynamics ``dζ/dτ = Θ t_ref f / scale`` hold (docs/model.md §2, §9); the states are continuous
+at the nodes, the controls are free at the collocation points, path constraints hold there and
+the cost is the Gauss quadrature of ``∫ L dt / t_ref``.
+
+**Costates.** With Ipopt's Lagrangian ``J + λ_gᵀ g``, the multiplier of the continuity
+constraint ``ζ_{k+1} - Σ_j D_j ζ_{k,j} = 0`` is minus the sensitivity of the optimal scaled
+cost to a jump of the state at node ``k + 1``, so the scaled costate there is
+``∂J_s/∂ζ = -λ_cont``; at the first node it is minus the multiplier of the fixed initial
+value (zero for a free one). The physical costate (docs/model.md §5) follows by the chain rule
+with ``J = t_ref J_s`` and ``z = offset + scale ζ``: ``λ_z = (t_ref / scale_z) ∂J_s/∂ζ``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.collocation import CollocationScheme
+from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.ocp_common import (
+    Scaling,
+    box_bounds,
+    end_miss,
+    failed_solution,
+    lagrange_basis,
+    linear_guess,
+    make_solvers,
+    matching_start,
+    refinement,
+    resimulate,
+    run_ipopt,
+)
+from brach_ocp.methods.options import bounded
+from brach_ocp.model.ocp import OptimalControlModel
+from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
+from brach_ocp.solution import Solution, Status, WarmStart
+
+
+@dataclass(frozen=True)
+class OcpCollocationOptions:
+    """Options of ``solve_ocp(..., method="collocation")``.
+
+    Attributes
+    ----------
+    intervals : int
+        Intervals of the first, coarsest level; each further level doubles them.
+    degree : int
+        Degree of the state polynomials (Legendre points), 1 to 9.
+    tol, max_iter : float, int
+        Ipopt tolerance and iteration limit.
+    accuracy : float
+        Relative change of the final time between two levels that ends the refinement
+        (``0``: accept the first level).
+    max_intervals : int
+        Finest level allowed.
+    verify_tol : float
+        Largest miss of the scaled end state by the re-simulated control.
+    """
+
+    intervals: int = bounded(10, 1, 5000)
+    degree: int = bounded(3, 1, 9)
+    tol: float = bounded(1e-10, 1e-14, 1e-2)
+    max_iter: int = bounded(500, 1, 100000)
+    accuracy: float = bounded(1e-8, 0.0, 1.0)
+    max_intervals: int = bounded(640, 1, 20000)
+    verify_tol: float = bounded(1e-6, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class CollocationGrid:
+    """What a built NLP depends on besides the model and its path constraints."""
+
+    intervals: int
+    degree: int
+    tol: float
+    max_iter: int
+
+
+class OcpCollocation:
+    """The collocation NLP of one model, set of path constraints and grid.
+
+    The problem data (the model parameters) are NLP parameters; the ends and bounds are
+    variable bounds, so one built solver serves every problem of the model.
+    """
+
+    method = "collocation"
+
+    def __init__(
+        self,
+        model: OptimalControlModel,
+        path_constraints: tuple[PathConstraint, ...],
+        grid: CollocationGrid,
+    ) -> None:
+        self.model, self.path_constraints, self.grid = model, path_constraints, grid
+        n, d = grid.intervals, grid.degree
+        self.scheme = CollocationScheme.make(d, "legendre")
+        nz, nu = len(model.states), len(model.controls)
+        v = self.variables = Layout()
+        nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
+        inner = v.add_expression("inner", ca.MX.sym("inner", nz, n * d))
+        controls = v.add_expression("controls", ca.MX.sym("controls", nu, n * d))
+        duration = v.add_expression("duration", ca.MX.sym("duration"))
+        p = ca.MX.sym("p", len(model.parameters))
+        starts = ca.DM(np.arange(n).reshape(1, -1) / n)
+        interval = self._interval().map(n, "thread", 2)
+        arguments = (
+            ca.reshape(inner, nz * d, n),
+            ca.reshape(controls, nu * d, n),
+            duration,
+            p,
+            starts,
+        )
+        defects, continuity, path = interval(nodes[:, :n], nodes[:, 1:], *arguments)
+        costs = self._interval_cost().map(n, "thread", 2)(*arguments)
+        g = self.constraints = Layout()
+        g.add_expression("collocation", ca.reshape(defects, nz, n * d))
+        g.add_expression("continuity", continuity)
+        if path_constraints:
+            g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
+        nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
+        self._solvers = make_solvers("ocp_collocation", nlp, grid.tol, grid.max_iter)
+
+    def _interval(self) -> ca.Function:
+        """One interval: ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k) -> (defects, continuity, cost,
+        path)`` in scaled variables (module docstring), built in SX."""
+        model, scheme = self.model, self.scheme
+        n, d = self.grid.intervals, self.grid.degree
+        nz, nu = len(model.states), len(model.controls)
+        first, last = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
+        inner, controls = ca.SX.sym("zc", nz, d), ca.SX.sym("u", nu, d)
+        duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
+        scaling = Scaling.symbolic(model, p)
+        h = 1.0 / n
+        z = scaling.state_offset + scaling.state_scale * inner
+        u = scaling.control_offset + scaling.control_scale * controls
+        times = duration * scaling.time_scale * (tau0 + h * ca.DM(scheme.tau[1:]).T)
+        rates, _ = model.dynamics.map(d)(times, z, u, p)
+        block = ca.horzcat(first, inner)
+        defects = h * duration * scaling.time_scale * rates / scaling.state_scale - ca.mtimes(
+            block, scheme.derivative[:, 1:]
+        )
+        continuity = last - ca.mtimes(block, scheme.end)
+        path = self._path_values(model, times, z, u, p) if self.path_constraints else ca.SX(0, 1)
+        return ca.Function(
+            "interval",
+            [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0],
+            [ca.vec(defects), continuity, ca.vec(path)],
+        )
+
+    def _interval_cost(self) -> ca.Function:
+        """``(inner, U, Θ, p, τ_k) -> ∫ L dt / t_ref`` over one interval (Gauss quadrature)."""
+        model, scheme = self.model, self.scheme
+        n, d = self.grid.intervals, self.grid.degree
+        inner = ca.SX.sym("zc", len(model.states), d)
+        controls = ca.SX.sym("u", len(model.controls), d)
+        duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
+        scaling = Scaling.symbolic(model, p)
+        z = scaling.state_offset + scaling.state_scale * inner
+        u = scaling.control_offset + scaling.control_scale * controls
+        times = duration * scaling.time_scale * (tau0 + ca.DM(scheme.tau[1:]).T / n)
+        running = ca.vertcat(
+            *(
+                model.cost(
+                    times[j],
+                    model.states.split(z[:, j]),
+                    model.controls.split(u[:, j]),
+                    model.parameters.split(p),
+                )
+                for j in range(d)
+            )
+        )
+        cost = duration / n * ca.dot(running, ca.DM(scheme.weights))
+        return ca.Function(
+            "interval_cost", [ca.vec(inner), ca.vec(controls), duration, p, tau0], [cost]
+        )
+
+    def _path_values(self, model, times, z, u, p) -> ca.SX:
+        """Path constraints at every collocation point, one row per constraint."""
+        s, zs, us, ps = (
+            ca.SX.sym("s"),
+            model.states.symbol("z"),
+            model.controls.symbol("u"),
+            model.parameters.symbol("p"),
+        )
+        args = (s, model.states.split(zs), model.controls.split(us), model.parameters.split(ps))
+        values = ca.vertcat(*(c.expression(*args) for c in self.path_constraints))
+        function = ca.Function("path", [s, zs, us, ps], [values])
+        return function.map(times.shape[1])(times, z, u, p)
+
+    @cached_property
+    def inner_tau(self) -> np.ndarray:
+        """``τ`` of the collocation points, interval by interval."""
+        n = self.grid.intervals
+        return (np.arange(n)[:, None] + self.scheme.tau[None, 1:]).ravel() / n
+
+    @property
+    def key(self) -> tuple:
+        """Identity of this transcription, for warm starts."""
+        return ("ocp_collocation", self.model, self.path_constraints, self.grid)
+
+    def _bounds(self, problem: OcpProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Variable and constraint bounds of ``problem``."""
+        b, n, d = box_bounds(problem), self.grid.intervals, self.grid.degree
+        sides = []
+        for side in (0, 1):
+            nodes = np.tile(b["states"][side][:, None], (1, n + 1))
+            nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
+            sides.append(
+                self.variables.pack(
+                    {
+                        "nodes": nodes,
+                        "inner": b["states"][side][:, None],
+                        "controls": b["controls"][side][:, None],
+                        "duration": b["duration"][side],
+                    }
+                )
+            )
+        rows = self.constraints.size - (len(self.path_constraints) * n * d)
+        lower = np.concatenate(
+            [np.zeros(rows), np.tile([c.lower for c in self.path_constraints], n * d)]
+        )
+        upper = np.concatenate(
+            [np.zeros(rows), np.tile([c.upper for c in self.path_constraints], n * d)]
+        )
+        return sides[0], sides[1], lower, upper
+
+    def guess(self, problem: OcpProblem, coarse: Solution | None) -> np.ndarray:
+        """The ``coarse`` level interpolated in ``τ``, or the linear guess."""
+        n = self.grid.intervals
+        tau_nodes = np.linspace(0.0, 1.0, n + 1)
+        if coarse is not None and "scaled" in coarse.extras:
+            scaled = coarse.extras["scaled"]
+
+            def sample(tau):
+                states = np.vstack([np.interp(tau, scaled["tau"], row) for row in scaled["states"]])
+                ctrl = np.vstack([np.interp(tau, scaled["tau"], row) for row in scaled["controls"]])
+                return states, ctrl, scaled["duration"]
+        else:
+
+            def sample(tau):
+                return linear_guess(problem, tau)
+
+        nodes, _, duration = sample(tau_nodes)
+        inner, controls, _ = sample(self.inner_tau)
+        return self.variables.pack(
+            {"nodes": nodes, "inner": inner, "controls": controls, "duration": duration}
+        )
+
+    def solve(
+        self, problem: OcpProblem, warm: Solution | None, coarse: Solution | None
+    ) -> Solution:
+        """Solve ``problem``: primal-dual warm start from ``warm`` if it came from this
+        transcription, else from ``coarse`` (or ``warm``) interpolated, else the linear guess."""
+        lbx, ubx, lbg, ubg = self._bounds(problem)
+        arguments = {"p": problem.parameter_vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        start = matching_start(self.key, warm)
+        if start is not None:
+            arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
+        else:
+            arguments["x0"] = self.guess(problem, coarse or warm)
+        result = run_ipopt(self._solvers, arguments, start is not None)
+        if not result.stats["solver_success"]:
+            return failed_solution(problem, self.method, result)
+        return self._solution(problem, result)
+
+    def _node_controls(self, controls: np.ndarray) -> np.ndarray:
+        """Controls at the nodes: each interval's polynomial at its start, the last at its end."""
+        n, d = self.grid.intervals, self.grid.degree
+        roots = tuple(self.scheme.tau[1:])
+        per_interval = controls.reshape(controls.shape[0], n, d)
+        at_start = np.array(lagrange_basis(roots, 0.0), dtype=float)
+        at_end = np.array(lagrange_basis(roots, 1.0), dtype=float)
+        return np.hstack([per_interval @ at_start, per_interval[:, -1:] @ at_end])
+
+    def _solution(self, problem: OcpProblem, result) -> Solution:
+        model, scaling = problem.model, Scaling.numeric(problem)
+        blocks = self.variables.unpack(result.w)
+        n, d = self.grid.intervals, self.grid.degree
+        physical_u = (
+            scaling.control_offset[:, None] + scaling.control_scale[:, None] * blocks["controls"]
+        )
+        duration = float(blocks["duration"][0, 0]) * scaling.time_scale
+        per_interval = physical_u.reshape(-1, n, d).transpose(1, 0, 2)
+        simulated = resimulate(
+            problem, tuple(self.scheme.tau[1:]), blocks["nodes"][:, 0], per_interval, duration
+        )
+        tau = np.linspace(0.0, 1.0, n + 1)
+        states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
+        samples = {"t": tau * duration}
+        samples |= {name: states[k] for k, name in enumerate(model.states)}
+        node_u = scaling.control_offset[:, None] + scaling.control_scale[:, None] * (
+            self._node_controls(blocks["controls"])
+        )
+        samples |= {name: node_u[k] for k, name in enumerate(model.controls)}
+        samples |= self._costates(problem, scaling, result, blocks)
+        return Solution(
+            problem=problem,
+            method=self.method,
+            status=Status.SOLVED,
+            message=f"Ipopt: {result.stats['return_status']}",
+            final_time=duration,
+            stats={
+                **result.stats,
+                "intervals": n,
+                "degree": d,
+                **end_miss(problem, simulated, blocks["nodes"][:, -1]),
+                "cost": result.cost * scaling.time_scale,
+            },
+            samples=samples,
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
+            extras={
+                "scaled": {
+                    "tau": tau,
+                    "states": blocks["nodes"],
+                    "controls": self._node_controls(blocks["controls"]),
+                    "duration": float(blocks["duration"][0, 0]),
+                }
+            },
+        )
+
+    def _costates(self, problem: OcpProblem, scaling: Scaling, result, blocks) -> dict:
+        """``lambda_<state>`` at the nodes from the continuity multipliers (module docstring)."""
+        duals = self.constraints.unpack(result.lam_g)["continuity"]
+        first = self.variables.unpack(result.lam_w)["nodes"][:, :1]
+        scaled = -np.hstack([first, duals])
+        costate = scaled * (scaling.time_scale / scaling.state_scale)[:, None]
+        return {f"lambda_{name}": costate[k] for k, name in enumerate(problem.model.states)}
+
+
+@lru_cache(maxsize=32)
+def ocp_collocation(
+    model: OptimalControlModel, path_constraints: tuple, grid: CollocationGrid
+) -> OcpCollocation:
+    """The transcription of ``model`` with ``path_constraints`` on ``grid``, built once."""
+    return OcpCollocation(model, path_constraints, grid)
+
+
+class OcpCollocationMethod:
+    """``solve_ocp(..., method="collocation")``: refined until the final time settles."""
+
+    name = "collocation"
+    Options = OcpCollocationOptions
+
+    def solve(
+        self, problem: OcpProblem, options: OcpCollocationOptions, initial_guess: Solution | None
+    ) -> Solution:
+        """Solve on doubling meshes from ``options.intervals`` (or, warm, from the level of
+        the ``initial_guess``'s coarser solution), until two levels agree to
+        ``options.accuracy``."""
+
+        def grid(intervals: int) -> CollocationGrid:
+            return CollocationGrid(intervals, options.degree, options.tol, options.max_iter)
+
+        def attempt(intervals: int, coarse: Solution | None) -> Solution:
+            transcription = ocp_collocation(
+                problem.model, problem.path_constraints, grid(intervals)
+            )
+            return transcription.solve(problem, initial_guess, coarse)
+
+        return refinement(
+            problem, self.name, options, first_level(initial_guess, options, grid), attempt
+        )
+
+
+def first_level(initial_guess: Solution | None, options, grid) -> int:
+    """``options.intervals``, or the coarser level of a warm start made on the same grids."""
+    coarser = None if initial_guess is None else initial_guess.extras.get("coarser")
+    start = None if coarser is None else coarser.warm_start
+    intervals = coarser.stats.get("intervals") if coarser is not None else None
+    if start is not None and intervals and start.key[-1] == grid(intervals):
+        return intervals
+    return options.intervals

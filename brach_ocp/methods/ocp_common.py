@@ -1,0 +1,339 @@
+"""What the direct methods for any :class:`~brach_ocp.model.ocp_problem.OcpProblem` share.
+
+Scaling by the model's declared references (docs/model.md §9), box bounds with the fixed ends,
+the linear first guess, re-simulation of a solved control by a CasADi integrator, and the
+refinement ladder that doubles the intervals until the final time settles.
+
+Every transcription works in scaled variables ``ζ = (z - offset) / scale`` and the scaled
+duration ``Θ = t_f / t_ref`` over ``τ = t / t_f ∈ [0, 1]``, so ``dζ/dτ = Θ t_ref f / scale``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.direct import NlpResult, ipopt_options
+from brach_ocp.model.ocp import OptimalControlModel
+from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.solution import Solution, Status, WarmStart, failure
+
+
+@dataclass(frozen=True, eq=False)
+class FreeStartProblem(OcpProblem):
+    """An :class:`OcpProblem` whose initial states named in ``free_initial`` are decisions.
+
+    ``OcpProblem`` fixes every initial state; here the values in ``initial`` of the states in
+    ``free_initial`` are only first guesses, and the states range over their ``state_bounds``
+    (transversality ``λ(0) = 0``, docs/model.md §5).
+    """
+
+    free_initial: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in self.free_initial:
+            if name not in self.model.states:
+                raise ValueError(
+                    f"free_initial: expected names among {list(self.model.states.names)}, "
+                    f"got {name!r}"
+                )
+
+
+def free_initial_states(problem: OcpProblem) -> tuple[str, ...]:
+    """Names of the initial states that are decisions (none for a plain ``OcpProblem``)."""
+    return tuple(getattr(problem, "free_initial", ()))
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """Offsets and scales of states and controls, and the time reference (docs/model.md §9)."""
+
+    state_offset: Any
+    state_scale: Any
+    control_offset: Any
+    control_scale: Any
+    time_scale: Any
+
+    @classmethod
+    def of(cls, model: OptimalControlModel, parameters: dict, stack: Callable) -> Scaling:
+        """The references of ``model`` at ``parameters`` (numbers or symbols), stacked by
+        ``stack`` (``np.array`` or ``ca.vertcat``); undeclared variables get ``(0, 1)``."""
+        refs = model.references(parameters) if model.references else {}
+
+        def pairs(names):
+            values = [refs.get(name, (0.0, 1.0)) for name in names]
+            return stack([v[0] for v in values]), stack([v[1] for v in values])
+
+        z_off, z_sc = pairs(model.states.names)
+        u_off, u_sc = pairs(model.controls.names)
+        return cls(z_off, z_sc, u_off, u_sc, refs.get(model.independent.name, (0.0, 1.0))[1])
+
+    @classmethod
+    def numeric(cls, problem: OcpProblem) -> Scaling:
+        """The references at the problem's parameter values, as arrays."""
+
+        def stack(values):
+            return np.array([float(v) for v in values])
+
+        return cls.of(problem.model, dict(problem.parameters), stack)
+
+    @classmethod
+    def symbolic(cls, model: OptimalControlModel, p: ca.SX) -> Scaling:
+        """The references as expressions of the parameter symbols ``p``."""
+        return cls.of(model, model.parameters.split(p), lambda values: ca.vertcat(*values))
+
+
+def _scaled(values: np.ndarray, offset: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    return (values - offset) / scale
+
+
+def box_bounds(problem: OcpProblem) -> dict[str, np.ndarray]:
+    """Scaled bounds: ``states`` (lower, upper), ``first`` and ``last`` node (lower, upper),
+    ``controls`` (lower, upper) and ``duration`` (lower, upper).
+
+    Fixed initial states and fixed final states pin the end nodes; free initial states
+    (:class:`FreeStartProblem`) keep their state bounds.
+    """
+    model, scaling = problem.model, Scaling.numeric(problem)
+    inf = np.full(len(model.states), np.inf)
+    low, high = -inf.copy(), inf.copy()
+    for name, (lo, hi) in problem.state_bounds.items():
+        low[model.states.index(name)], high[model.states.index(name)] = lo, hi
+    ulow = np.full(len(model.controls), -np.inf)
+    uhigh = -ulow
+    for name, (lo, hi) in problem.control_bounds.items():
+        ulow[model.controls.index(name)], uhigh[model.controls.index(name)] = lo, hi
+    first_low, first_high = low.copy(), high.copy()
+    for name, value in problem.initial.items():
+        if name not in free_initial_states(problem):
+            k = model.states.index(name)
+            first_low[k] = first_high[k] = value
+    last_low, last_high = low.copy(), high.copy()
+    for name, value in problem.final.items():
+        k = model.states.index(name)
+        last_low[k] = last_high[k] = value
+    z = (scaling.state_offset, scaling.state_scale)
+    u = (scaling.control_offset, scaling.control_scale)
+    return {
+        "states": (_scaled(low, *z), _scaled(high, *z)),
+        "first": (_scaled(first_low, *z), _scaled(first_high, *z)),
+        "last": (_scaled(last_low, *z), _scaled(last_high, *z)),
+        "controls": (_scaled(ulow, *u), _scaled(uhigh, *u)),
+        "duration": tuple(np.array(problem.duration_bounds) / scaling.time_scale),
+    }
+
+
+def linear_guess(problem: OcpProblem, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Scaled states, controls and duration of the first guess at the points ``tau``.
+
+    States run linearly from the initial to the final values (a free final state keeps its
+    initial value); controls sit in the middle of finite bounds, else at 0 clipped into them;
+    the duration is ``duration_guess``.
+    """
+    model, scaling = problem.model, Scaling.numeric(problem)
+    start = model.states.pack(problem.initial)
+    end = np.array([problem.final.get(name, problem.initial[name]) for name in model.states])
+    states = start[:, None] + (end - start)[:, None] * np.asarray(tau)[None, :]
+    states = _scaled(states, scaling.state_offset[:, None], scaling.state_scale[:, None])
+    lower, upper = box_bounds(problem)["controls"]
+    middle = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), 0.0)
+    controls = np.tile(np.clip(middle, lower, upper)[:, None], (1, len(tau)))
+    return states, controls, problem.duration_guess / scaling.time_scale
+
+
+def lagrange_basis(roots: tuple[float, ...], s: Any) -> list:
+    """``ℓ_j(s)`` of the Lagrange basis on ``roots`` (one root: the constant 1)."""
+    basis = []
+    for j, root in enumerate(roots):
+        value = 1
+        for m, other in enumerate(roots):
+            if m != j:
+                value = value * (s - other) / (root - other)
+        basis.append(value)
+    return basis
+
+
+#: Integrator of the verification (``cvodes``, tight tolerances, in scaled variables).
+RESIMULATION_OPTIONS = {"abstol": 1e-12, "reltol": 1e-11, "max_num_steps": 100000}
+
+
+@lru_cache(maxsize=64)
+def interval_integrator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
+    """One interval by CVODES: ``(x0 = ζ, p = [U, t0, Δt, p, offset, scale]) -> xf``.
+
+    ``U`` (``n_u × d``, column-major) are the control values at ``roots`` of the interval's
+    local time ``s ∈ [0, 1]``; the control between them is their Lagrange polynomial.
+    """
+    nz, nu, d = len(model.states), len(model.controls), len(roots)
+    zeta, s = ca.SX.sym("zeta", nz), ca.SX.sym("s")
+    coefficients, t0, dt = ca.SX.sym("U", nu, d), ca.SX.sym("t0"), ca.SX.sym("dt")
+    p, offset, scale = model.parameters.symbol("p"), ca.SX.sym("off", nz), ca.SX.sym("sc", nz)
+    control = ca.mtimes(coefficients, ca.vertcat(*lagrange_basis(roots, s)))
+    rates, _ = model.dynamics(t0 + dt * s, offset + scale * zeta, control, p)
+    parameters = ca.vertcat(ca.vec(coefficients), t0, dt, p, offset, scale)
+    dae = {"x": zeta, "t": s, "p": parameters, "ode": dt * rates / scale}
+    return ca.integrator("resimulate", "cvodes", dae, 0.0, 1.0, RESIMULATION_OPTIONS)
+
+
+def resimulate(
+    problem: OcpProblem,
+    roots: tuple[float, ...],
+    first: np.ndarray,
+    controls: np.ndarray,
+    duration: float,
+) -> np.ndarray:
+    """Scaled end state from the scaled ``first`` state under the solved control.
+
+    ``controls`` has shape ``(intervals, n_u, d)``: each interval's values at ``roots``
+    (physical units); the mesh is uniform and ``duration`` is in physical units.
+    """
+    model, scaling = problem.model, Scaling.numeric(problem)
+    integrator = interval_integrator(model, roots)
+    intervals = controls.shape[0]
+    dt = duration / intervals
+    state = np.asarray(first, dtype=float)
+    for k in range(intervals):
+        parameters = np.concatenate(
+            [
+                controls[k].ravel(order="F"),
+                [k * dt, dt],
+                problem.parameter_vector,
+                scaling.state_offset,
+                scaling.state_scale,
+            ]
+        )
+        state = np.array(integrator(x0=state, p=parameters)["xf"]).ravel()
+    return state
+
+
+def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
+    """One Ipopt call; an evaluation error becomes a failed result with its reason."""
+    start = time.perf_counter()
+    try:
+        result = solvers[warm](**arguments)
+    except RuntimeError as error:
+        reason = str(error).strip().splitlines()[-1][:200]
+        return NlpResult(
+            w=np.asarray(arguments["x0"], dtype=float),
+            lam_w=np.array([]),
+            lam_g=np.array([]),
+            cost=math.nan,
+            stats={
+                "iterations": 0,
+                "wall_time": time.perf_counter() - start,
+                "return_status": f"evaluation error: {reason}",
+                "solver_success": False,
+            },
+        )
+    stats = solvers[warm].stats()
+    return NlpResult(
+        w=np.array(result["x"]).ravel(),
+        lam_w=np.array(result["lam_x"]).ravel(),
+        lam_g=np.array(result["lam_g"]).ravel(),
+        cost=float(result["f"]),
+        stats={
+            "iterations": int(stats.get("iter_count", 0)),
+            "wall_time": time.perf_counter() - start,
+            "return_status": stats.get("return_status", ""),
+            "solver_success": bool(stats.get("success", False)),
+            "warm_start": warm,
+        },
+    )
+
+
+def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> dict:
+    """Cold and warm Ipopt solvers of one NLP (options of ``direct.ipopt_options``)."""
+    return {
+        warm: ca.nlpsol(f"{name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm))
+        for warm in (False, True)
+    }
+
+
+def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
+    """The warm start of ``warm`` or of its coarser level made by the transcription ``key``."""
+    candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
+    for candidate in candidates:
+        start = None if candidate is None else candidate.warm_start
+        if start is not None and start.key == key:
+            return start
+    return None
+
+
+def end_miss(problem: OcpProblem, simulated: np.ndarray, transcribed: np.ndarray) -> dict:
+    """Largest difference of the re-simulated and the transcribed scaled end state, and the
+    state where it occurs (``inf`` and ``"all"`` when the re-simulation failed)."""
+    difference = np.abs(np.asarray(simulated) - np.asarray(transcribed))
+    if not np.all(np.isfinite(difference)):
+        return {"resimulation_miss": math.inf, "resimulation_worst": "all"}
+    worst = problem.model.states.names[int(np.argmax(difference))]
+    return {"resimulation_miss": float(np.max(difference)), "resimulation_worst": worst}
+
+
+def verified(problem: OcpProblem, solution: Solution, tolerance: float) -> Solution:
+    """``solution``, or ``Status.VERIFICATION_FAILED`` when its re-simulated end state misses
+    the transcribed one by more than ``tolerance`` (scaled units, docs/model.md §9)."""
+    miss = solution.stats["resimulation_miss"]
+    if not miss <= tolerance:
+        solution.status = Status.VERIFICATION_FAILED
+        solution.message = (
+            f"re-simulating the solved control misses the transcribed end state by {miss:.1e} "
+            f"(scaled, worst: {solution.stats['resimulation_worst']}), more than "
+            f"verify_tol = {tolerance:.1e}"
+        )
+    return solution
+
+
+Attempt = Callable[[int, "Solution | None"], Solution]
+
+
+def refinement(
+    problem: OcpProblem, method: str, options: Any, first: int, attempt: Attempt
+) -> Solution:
+    """Double the intervals from ``first`` until the final time changes by at most
+    ``options.accuracy`` (relative) from one level to the next.
+
+    ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level. The
+    accepted solution carries ``stats["error_estimate"]`` (that relative change) and
+    ``extras["coarser"]``. A failed level ends the ladder with its status; no level within
+    ``options.max_intervals`` meeting the accuracy gives ``Status.NOT_CONVERGED``.
+    ``accuracy = 0`` accepts the first (verified) level.
+    """
+    coarse, intervals, levels = None, first, []
+    while intervals <= max(options.max_intervals, first):
+        solution = attempt(intervals, coarse)
+        levels.append((intervals, solution.final_time, str(solution.status)))
+        solution.stats["levels"] = list(levels)
+        if not solution.success:
+            return solution
+        if coarse is not None:
+            change = abs(solution.final_time - coarse.final_time) / abs(solution.final_time)
+            solution.stats["error_estimate"] = change
+            coarse.extras.pop("coarser", None)
+            solution.extras["coarser"] = coarse
+            if change <= options.accuracy:
+                return verified(problem, solution, options.verify_tol)
+        elif not options.accuracy:
+            solution.stats["error_estimate"] = math.nan
+            return verified(problem, solution, options.verify_tol)
+        coarse, intervals = solution, intervals * 2
+    coarse.status = Status.NOT_CONVERGED
+    estimate = coarse.stats.get("error_estimate", math.nan)
+    coarse.message = (
+        f"final-time change {estimate:.2e} between the two finest levels exceeds accuracy "
+        f"{options.accuracy:.1e} at max_intervals = {options.max_intervals}"
+    )
+    return coarse
+
+
+def failed_solution(problem: OcpProblem, method: str, result: NlpResult) -> Solution:
+    """``Status.SOLVER_FAILED`` with Ipopt's return status in the message."""
+    message = f"Ipopt failed: {result.stats['return_status']}"
+    return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
