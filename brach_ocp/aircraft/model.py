@@ -36,7 +36,7 @@ TIME = Quantity("t", "s", "time")
 def state_names(spec: AircraftSpec) -> tuple[str, ...]:
     """``x, h, v, gamma`` and ``m`` when the spec has a fuel model."""
     base = ("x", "h", "v", "gamma")
-    return base + ("m",) if spec.propulsion.fuel is not None else base
+    return (*base, "m") if spec.propulsion.fuel is not None else base
 
 
 def _checked_scale(name: str, value: float) -> float:

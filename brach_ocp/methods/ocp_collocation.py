@@ -66,7 +66,7 @@ class OcpCollocationOptions:
 
     intervals: int = bounded(10, 1, 5000)
     degree: int = bounded(3, 1, 9)
-    tol: float = bounded(1e-10, 1e-14, 1e-2)
+    tol: float = bounded(1e-8, 1e-14, 1e-2)
     max_iter: int = bounded(500, 1, 100000)
     accuracy: float = bounded(1e-8, 0.0, 1.0)
     max_intervals: int = bounded(640, 1, 20000)

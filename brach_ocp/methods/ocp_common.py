@@ -302,7 +302,8 @@ def refinement(
 
     ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level. The
     accepted solution carries ``stats["error_estimate"]`` (that relative change) and
-    ``extras["coarser"]``. A failed level ends the ladder with its status; no level within
+    ``extras["coarser"]``. A failed first level is retried on twice the intervals; a failure
+    after a solved level ends the ladder with its status; no level within
     ``options.max_intervals`` meeting the accuracy gives ``Status.NOT_CONVERGED``.
     ``accuracy = 0`` accepts the first (verified) level.
     """
@@ -312,7 +313,10 @@ def refinement(
         levels.append((intervals, solution.final_time, str(solution.status)))
         solution.stats["levels"] = list(levels)
         if not solution.success:
-            return solution
+            if coarse is not None or intervals * 2 > options.max_intervals:
+                return solution
+            intervals *= 2  # a grid too coarse for the first guess: try a finer one
+            continue
         if coarse is not None:
             change = abs(solution.final_time - coarse.final_time) / abs(solution.final_time)
             solution.stats["error_estimate"] = change

@@ -1,0 +1,320 @@
+"""Direct multiple shooting of any :class:`~brach_ocp.model.ocp_problem.OcpProblem`.
+
+On a uniform mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a
+decision; each interval is integrated by classical RK4 (``substeps`` steps) under its own
+control, and the end must meet the next node (docs/model.md §2, §9). The control of an
+interval is the Lagrange polynomial through its values at ``control_points`` Legendre points:
+one point is a piecewise-constant control (final-time error ``O(h²)``); more points give a
+piecewise polynomial (discontinuous at the nodes) and a faster convergence. Path constraints
+hold at the nodes. The costates come from the continuity multipliers exactly as in
+:mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.ocp_common import (
+    Scaling,
+    box_bounds,
+    end_miss,
+    failed_solution,
+    lagrange_basis,
+    linear_guess,
+    make_solvers,
+    matching_start,
+    refinement,
+    resimulate,
+    run_ipopt,
+)
+from brach_ocp.methods.options import bounded
+from brach_ocp.model.ocp import OptimalControlModel
+from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
+from brach_ocp.solution import Solution, Status, WarmStart
+
+
+@dataclass(frozen=True)
+class OcpMultipleShootingOptions:
+    """Options of ``solve_ocp(..., method="multiple_shooting")``.
+
+    Attributes
+    ----------
+    intervals : int
+        Shooting intervals of the first level; each further level doubles them.
+    control_points : int
+        Control values per interval (1: piecewise constant), 1 to 9.
+    substeps : int
+        RK4 steps per interval.
+    tol, max_iter, accuracy, max_intervals, verify_tol
+        As for :class:`~brach_ocp.methods.ocp_collocation.OcpCollocationOptions`.
+    """
+
+    intervals: int = bounded(20, 1, 5000)
+    control_points: int = bounded(1, 1, 9)
+    substeps: int = bounded(4, 1, 1000)
+    tol: float = bounded(1e-8, 1e-14, 1e-2)
+    max_iter: int = bounded(500, 1, 100000)
+    accuracy: float = bounded(1e-8, 0.0, 1.0)
+    max_intervals: int = bounded(1280, 1, 20000)
+    verify_tol: float = bounded(1e-6, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ShootingGrid:
+    """What a built shooting NLP depends on besides the model and its path constraints."""
+
+    intervals: int
+    control_points: int
+    substeps: int
+    tol: float
+    max_iter: int
+
+
+def control_roots(points: int) -> tuple[float, ...]:
+    """Local positions of the control values: the midpoint, or the Legendre points."""
+    if points == 1:
+        return (0.5,)
+    return tuple(float(r) for r in ca.collocation_points(points, "legendre"))
+
+
+class OcpMultipleShooting:
+    """The shooting NLP of one model, set of path constraints and grid."""
+
+    method = "multiple_shooting"
+
+    def __init__(
+        self,
+        model: OptimalControlModel,
+        path_constraints: tuple[PathConstraint, ...],
+        grid: ShootingGrid,
+    ) -> None:
+        self.model, self.path_constraints, self.grid = model, path_constraints, grid
+        self.roots = control_roots(grid.control_points)
+        n, nz, nu, d = grid.intervals, len(model.states), len(model.controls), len(self.roots)
+        v = self.variables = Layout()
+        nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
+        controls = v.add_expression("controls", ca.MX.sym("controls", nu * d, n))
+        duration = v.add_expression("duration", ca.MX.sym("duration"))
+        p = ca.MX.sym("p", len(model.parameters))
+        starts = ca.DM(np.arange(n).reshape(1, -1) / n)
+        ends, costs = self._interval().map(n, "thread", 2)(
+            nodes[:, :n], controls, duration, p, starts
+        )
+        g = self.constraints = Layout()
+        g.add_expression("continuity", nodes[:, 1:] - ends)
+        if path_constraints:
+            g.add_expression("path", self._path(nodes, controls, duration, p))
+        nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
+        self._solvers = make_solvers("ocp_shooting", nlp, grid.tol, grid.max_iter)
+
+    def _physical(self, zeta, coefficients, s, p):
+        """Physical state and control at local time ``s`` of an interval."""
+        scaling = Scaling.symbolic(self.model, p)
+        nu = len(self.model.controls)
+        values = ca.reshape(coefficients, nu, len(self.roots))
+        u = ca.mtimes(values, ca.vertcat(*lagrange_basis(self.roots, s)))
+        z = scaling.state_offset + scaling.state_scale * zeta
+        return z, scaling.control_offset + scaling.control_scale * u, scaling
+
+    def _interval(self) -> ca.Function:
+        """``(ζ_k, U_k, Θ, p, τ_k) -> (ζ at the interval's end, ∫ L dt / t_ref)`` by RK4."""
+        model, n, m = self.model, self.grid.intervals, self.grid.substeps
+        zeta = ca.SX.sym("z", len(model.states))
+        coefficients = ca.SX.sym("u", len(model.controls) * len(self.roots))
+        duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
+
+        def rate(state, s):
+            z, u, scaling = self._physical(state, coefficients, s, p)
+            time = duration * scaling.time_scale * (tau0 + s / n)
+            f, running = model.dynamics(time, z, u, p)
+            factor = duration * scaling.time_scale / n
+            return factor * f / scaling.state_scale, duration / n * running
+
+        state, cost, step = zeta, 0, 1.0 / m
+        for k in range(m):
+            s = k * step
+            k1, j1 = rate(state, s)
+            k2, j2 = rate(state + 0.5 * step * k1, s + 0.5 * step)
+            k3, j3 = rate(state + 0.5 * step * k2, s + 0.5 * step)
+            k4, j4 = rate(state + step * k3, s + step)
+            state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            cost = cost + step / 6 * (j1 + 2 * j2 + 2 * j3 + j4)
+        return ca.Function("shoot", [zeta, coefficients, duration, p, tau0], [state, cost])
+
+    def _path(self, nodes, controls, duration, p) -> ca.MX:
+        """Path constraints at every node (the last with the last interval's control)."""
+        model, n = self.model, self.grid.intervals
+        zeta = ca.SX.sym("z", len(model.states))
+        coefficients = ca.SX.sym("u", len(model.controls) * len(self.roots))
+        tau, s, ps = ca.SX.sym("tau"), ca.SX.sym("s"), model.parameters.symbol("p")
+        theta = ca.SX.sym("T")
+        z, u, scaling = self._physical(zeta, coefficients, s, ps)
+        args = (
+            theta * scaling.time_scale * tau,
+            model.states.split(z),
+            model.controls.split(u),
+            model.parameters.split(ps),
+        )
+        values = ca.vertcat(*(c.expression(*args) for c in self.path_constraints))
+        function = ca.Function("path", [zeta, coefficients, theta, ps, tau, s], [values])
+        at_nodes = ca.horzcat(controls, controls[:, -1])
+        local = ca.DM([[0.0] * n + [1.0]])
+        taus = ca.DM(np.arange(n + 1).reshape(1, -1) / n)
+        return function.map(n + 1)(nodes, at_nodes, duration, p, taus, local)
+
+    @property
+    def key(self) -> tuple:
+        """Identity of this transcription, for warm starts."""
+        return ("ocp_multiple_shooting", self.model, self.path_constraints, self.grid)
+
+    def _bounds(self, problem: OcpProblem):
+        """Variable and constraint bounds of ``problem``."""
+        b, n = box_bounds(problem), self.grid.intervals
+        sides = []
+        for side in (0, 1):
+            nodes = np.tile(b["states"][side][:, None], (1, n + 1))
+            nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
+            controls = np.tile(b["controls"][side], len(self.roots))[:, None]
+            sides.append(
+                self.variables.pack(
+                    {"nodes": nodes, "controls": controls, "duration": b["duration"][side]}
+                )
+            )
+        count = len(self.model.states) * n
+        lower = [np.zeros(count)] + [np.tile([c.lower for c in self.path_constraints], n + 1)]
+        upper = [np.zeros(count)] + [np.tile([c.upper for c in self.path_constraints], n + 1)]
+        return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
+
+    def _control_tau(self) -> np.ndarray:
+        """``τ`` of every control value, shape ``(d, n)``."""
+        n = self.grid.intervals
+        return (np.arange(n)[None, :] + np.array(self.roots)[:, None]) / n
+
+    def guess(self, problem: OcpProblem, coarse: Solution | None) -> np.ndarray:
+        """The ``coarse`` level interpolated in ``τ``, or the linear guess."""
+        n, nu = self.grid.intervals, len(self.model.controls)
+        tau_nodes, tau_u = np.linspace(0.0, 1.0, n + 1), self._control_tau().ravel(order="F")
+        if coarse is not None and "scaled" in coarse.extras:
+            scaled = coarse.extras["scaled"]
+            nodes = np.vstack([np.interp(tau_nodes, scaled["tau"], r) for r in scaled["states"]])
+            controls = np.vstack([np.interp(tau_u, scaled["tau"], r) for r in scaled["controls"]])
+            duration = scaled["duration"]
+        else:
+            nodes, _, duration = linear_guess(problem, tau_nodes)
+            _, controls, _ = linear_guess(problem, tau_u)
+        per_interval = controls.reshape(nu, len(self.roots), n, order="F").reshape(
+            nu * len(self.roots), n
+        )
+        return self.variables.pack({"nodes": nodes, "controls": per_interval, "duration": duration})
+
+    def solve(self, problem: OcpProblem, warm: Solution | None, coarse: Solution | None):
+        """Solve ``problem`` (warm start as in the collocation transcription)."""
+        lbx, ubx, lbg, ubg = self._bounds(problem)
+        arguments = {"p": problem.parameter_vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        start = matching_start(self.key, warm)
+        if start is not None:
+            arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
+        else:
+            arguments["x0"] = self.guess(problem, coarse or warm)
+        result = run_ipopt(self._solvers, arguments, start is not None)
+        if not result.stats["solver_success"]:
+            return failed_solution(problem, self.method, result)
+        return self._solution(problem, result)
+
+    def _node_controls(self, controls: np.ndarray) -> np.ndarray:
+        """Scaled controls at the nodes (each interval's at its start, the last at its end)."""
+        nu, d = len(self.model.controls), len(self.roots)
+        at_start = np.array(lagrange_basis(self.roots, 0.0), dtype=float)
+        at_end = np.array(lagrange_basis(self.roots, 1.0), dtype=float)
+        values = controls.reshape(nu, d, -1, order="F")
+        starts = np.einsum("udn,d->un", values, at_start)
+        return np.hstack([starts, np.einsum("ud,d->u", values[:, :, -1], at_end)[:, None]])
+
+    def _solution(self, problem: OcpProblem, result) -> Solution:
+        model, scaling = problem.model, Scaling.numeric(problem)
+        blocks = self.variables.unpack(result.w)
+        n, nu, d = self.grid.intervals, len(model.controls), len(self.roots)
+        duration = float(blocks["duration"][0, 0]) * scaling.time_scale
+        values = blocks["controls"].reshape(nu, d, n, order="F")
+        physical = scaling.control_offset[:, None, None] + scaling.control_scale[:, None, None] * (
+            values
+        )
+        simulated = resimulate(
+            problem, self.roots, blocks["nodes"][:, 0], physical.transpose(2, 0, 1), duration
+        )
+        node_u = self._node_controls(blocks["controls"])
+        states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
+        controls = scaling.control_offset[:, None] + scaling.control_scale[:, None] * node_u
+        tau = np.linspace(0.0, 1.0, n + 1)
+        duals = self.constraints.unpack(result.lam_g)["continuity"]
+        first = self.variables.unpack(result.lam_w)["nodes"][:, :1]
+        costate = -np.hstack([first, duals]) * (scaling.time_scale / scaling.state_scale)[:, None]
+        samples = {"t": tau * duration}
+        samples |= {name: states[k] for k, name in enumerate(model.states)}
+        samples |= {name: controls[k] for k, name in enumerate(model.controls)}
+        samples |= {f"lambda_{name}": costate[k] for k, name in enumerate(model.states)}
+        return Solution(
+            problem=problem,
+            method=self.method,
+            status=Status.SOLVED,
+            message=f"Ipopt: {result.stats['return_status']}",
+            final_time=duration,
+            stats={
+                **result.stats,
+                "intervals": n,
+                "control_points": d,
+                **end_miss(problem, simulated, blocks["nodes"][:, -1]),
+            },
+            samples=samples,
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
+            extras={
+                "scaled": {
+                    "tau": tau,
+                    "states": blocks["nodes"],
+                    "controls": node_u,
+                    "duration": float(blocks["duration"][0, 0]),
+                }
+            },
+        )
+
+
+@lru_cache(maxsize=32)
+def ocp_multiple_shooting(
+    model: OptimalControlModel, path_constraints: tuple, grid: ShootingGrid
+) -> OcpMultipleShooting:
+    """The shooting transcription of ``model`` with ``path_constraints`` on ``grid``."""
+    return OcpMultipleShooting(model, path_constraints, grid)
+
+
+class OcpMultipleShootingMethod:
+    """``solve_ocp(..., method="multiple_shooting")``: refined until the final time settles."""
+
+    name = "multiple_shooting"
+    Options = OcpMultipleShootingOptions
+
+    def solve(
+        self,
+        problem: OcpProblem,
+        options: OcpMultipleShootingOptions,
+        initial_guess: Solution | None,
+    ) -> Solution:
+        """Solve on doubling meshes from ``options.intervals`` until two levels agree to
+        ``options.accuracy`` (:func:`~brach_ocp.methods.ocp_common.refinement`)."""
+
+        def attempt(intervals: int, coarse: Solution | None) -> Solution:
+            grid = ShootingGrid(
+                intervals,
+                options.control_points,
+                options.substeps,
+                options.tol,
+                options.max_iter,
+            )
+            transcription = ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
+            return transcription.solve(problem, initial_guess, coarse)
+
+        return refinement(problem, self.name, options, options.intervals, attempt)
