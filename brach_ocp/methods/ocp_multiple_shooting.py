@@ -186,8 +186,8 @@ class OcpMultipleShooting:
                 )
             )
         count = len(self.model.states) * n
-        lower = [np.zeros(count)] + [np.tile([c.lower for c in self.path_constraints], n + 1)]
-        upper = [np.zeros(count)] + [np.tile([c.upper for c in self.path_constraints], n + 1)]
+        lower = [np.zeros(count), np.tile([c.lower for c in self.path_constraints], n + 1)]
+        upper = [np.zeros(count), np.tile([c.upper for c in self.path_constraints], n + 1)]
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
 
     def _control_tau(self) -> np.ndarray:
