@@ -249,6 +249,20 @@ def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
     )
 
 
+def warm_or_cold(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
+    """Solve warm (primal-dual start) when ``warm``; if that fails, solve again cold from the
+    same primal point (a warm start that sits on relaxed bounds can fail Ipopt's restoration)."""
+    result = run_ipopt(solvers, arguments, warm)
+    if warm and not result.stats["solver_success"]:
+        cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
+        retry = run_ipopt(solvers, cold, False)
+        retry.stats["wall_time"] += result.stats["wall_time"]
+        retry.stats["iterations"] += result.stats["iterations"]
+        retry.stats["warm_start_failed"] = result.stats["return_status"]
+        return retry
+    return result
+
+
 def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> dict:
     """Cold and warm Ipopt solvers of one NLP (options of ``direct.ipopt_options``)."""
     return {

@@ -30,7 +30,7 @@ from brach_ocp.methods.ocp_common import (
     matching_start,
     refinement,
     resimulate,
-    run_ipopt,
+    warm_or_cold,
 )
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.ocp import OptimalControlModel
@@ -221,7 +221,7 @@ class OcpMultipleShooting:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
             arguments["x0"] = self.guess(problem, coarse or warm)
-        result = run_ipopt(self._solvers, arguments, start is not None)
+        result = warm_or_cold(self._solvers, arguments, start is not None)
         if not result.stats["solver_success"]:
             return failed_solution(problem, self.method, result)
         return self._solution(problem, result)

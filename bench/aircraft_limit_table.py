@@ -1,0 +1,53 @@
+"""The glide limit of the aircraft (docs/model.md §12): a Markdown table for docs/aircraft.md.
+
+Run: ``python bench/aircraft_limit_table.py``. For each of the paper's nine cases
+(configs/paper.yaml) it prints the paper model's least time (collocation of the glide) and the
+limit aircraft's least time for each bound ``|C_L| <= cl_max`` (both refined to 1e-8), with the
+relative excess over the paper's time.
+"""
+
+from __future__ import annotations
+
+import brach_ocp as bo
+from brach_ocp.aircraft.limit import paper_limit_problem
+from brach_ocp.methods.ocp_api import solve_ocp
+
+#: The paper's cases (configs/paper.yaml).
+CASES = (
+    ("constant", 1.0),
+    ("constant", 2.0),
+    ("constant", 5.0),
+    ("linear", 0.005),
+    ("linear", 0.01),
+    ("linear", 0.025),
+    ("quadratic", 2.5e-5),
+    ("quadratic", 5e-5),
+    ("quadratic", 1.25e-4),
+)
+#: Bounds of the lift coefficient, the table's columns.
+CL_MAX = (0.1, 0.25, 0.5, 1.0, 2.0)
+
+
+def cell(time: float, paper: float, success: bool) -> str:
+    """``t (+excess)`` of one aircraft solve, or its failure."""
+    if not success:
+        return "failed"
+    return f"{time:.6f} ({(time - paper) / paper:+.1e})"
+
+
+def main() -> None:
+    """Print the table."""
+    header = ["law", "c", "paper t (s)"] + [f"cl_max = {c}" for c in CL_MAX]
+    print("| " + " | ".join(header) + " |")
+    print("|" + " --- |" * len(header))
+    for law, c in CASES:
+        paper = bo.solve(bo.Problem.paper(drag=law, c=c), "collocation").final_time
+        cells = [law, f"{c:g}", f"{paper:.6f}"]
+        for cl_max in CL_MAX:
+            solution = solve_ocp(paper_limit_problem(law, c, cl_max), intervals=20)
+            cells.append(cell(solution.final_time, paper, solution.success))
+        print("| " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

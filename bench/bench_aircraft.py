@@ -1,0 +1,63 @@
+"""Benchmark of the aircraft's direct collocation on Bryson's minimum time to climb.
+
+Run: ``python bench/bench_aircraft.py``. Prints wall and CPU time of a cold solve (building the
+NLPs and solving; bar 2 s), of a warm re-solve from that solution (bar 0.3 s), Ipopt
+iterations and the final time, for the two-level ladder 40 -> 80 intervals (relative change
+1.4e-5) and for the ladder converged to 1e-6 (40 -> 320 intervals, no bar).
+"""
+
+from __future__ import annotations
+
+import time
+
+from brach_ocp.aircraft.climb import min_time_climb_problem
+from brach_ocp.methods import ocp_collocation
+from brach_ocp.methods.ocp_api import solve_ocp
+
+LADDERS = {
+    "40->80 (accuracy 5e-5)": {"intervals": 40, "accuracy": 5e-5, "verify_tol": 1e-5},
+    "40->320 (accuracy 1e-6)": {"intervals": 40, "accuracy": 1e-6},
+}
+
+
+def measured(function):
+    """``(result, wall s, CPU s)`` of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = function()
+    return result, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def row(name: str, value: float, unit: str, bar: str = "") -> None:
+    """One line of the table."""
+    print(f"{name:<52} {value:>12.6g} {unit:<6} {bar}")
+
+
+def iterations(solution) -> int:
+    """Ipopt iterations over every level of a ladder."""
+    total, level = 0, solution
+    while level is not None:
+        total += level.iterations
+        level = level.extras.get("coarser")
+    return total
+
+
+def main() -> None:
+    """Print the table."""
+    problem = min_time_climb_problem()
+    for label, options in LADDERS.items():
+        ocp_collocation.ocp_collocation.cache_clear()
+        cold, wall, cpu = measured(lambda o=options: solve_ocp(problem, **o))
+        row(f"climb {label}: cold build + solve, wall", wall, "s", "bar <= 2 s")
+        row(f"climb {label}: cold build + solve, CPU", cpu, "s")
+        row(f"climb {label}: Ipopt iterations (all levels)", iterations(cold), "")
+        warm, wall, cpu = measured(
+            lambda o=options, c=cold: solve_ocp(problem, initial_guess=c, **o)
+        )
+        row(f"climb {label}: warm re-solve, wall", wall, "s", "bar <= 0.3 s")
+        row(f"climb {label}: warm re-solve, CPU", cpu, "s")
+        row(f"climb {label}: warm Ipopt iterations", iterations(warm), "")
+        row(f"climb {label}: final time ({cold.status})", cold.final_time, "s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,165 @@
+"""Direct methods for any OcpProblem on the aircraft model (docs/model.md §12, docs/aircraft.md).
+
+Tolerances, each with its provenance:
+
+* ``CLIMB_REFERENCE = 320.691 s ± 0.05 s``: this package's climb converged by mesh refinement to
+  a relative change below 1e-6 (docs/aircraft.md); an independent scratch Opti script
+  (Hermite-Simpson, N = 100-400) gave 320.70 s. Two coarse levels (40 and 80 intervals) are
+  within 0.01 s of it, so 0.05 s leaves room without hiding a model error (dymos' 321 s
+  differs by 0.3 s).
+* ``PUBLISHED = 321 s`` within 1 %: dymos' published result; GPOPS/PSOPT quote 321-325 s for
+  variants of the data (docs/aircraft.md explains the differences).
+* Sailplane collocation vs multiple shooting: both refined to 1e-9 in final time, so they must
+  agree to 1e-8 relative; their final states to 1e-6 m (same problem, same fixed ends).
+* Limit: times for growing ``cl_max`` do not increase (slack 1e-8 relative, the refinement
+  accuracy); at ``cl_max = 2``, above the largest ``|C_L|`` the paper's path needs (0.48 for
+  linear drag, 0.64 for quadratic), the aircraft flies the paper's path and its time equals
+  the paper's to 1e-7 relative (both methods refined to 1e-8).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import brach_ocp as bo
+from brach_ocp.aircraft import FlightEnvelope, ParabolicPolar, bryson
+from brach_ocp.aircraft.climb import climb_spec, min_time_climb_problem
+from brach_ocp.aircraft.dynamics import AircraftSpec
+from brach_ocp.aircraft.glider import sailplane_glide_problem
+from brach_ocp.aircraft.limit import paper_limit_problem
+from brach_ocp.aircraft.model import aircraft_model
+from brach_ocp.methods.ocp_api import solve_ocp
+from brach_ocp.solution import Status
+
+CLIMB_REFERENCE, CLIMB_TOLERANCE = 320.691, 0.05
+PUBLISHED = 321.0
+
+
+@pytest.fixture(scope="module")
+def climb():
+    """The climb refined from 40 to 80 intervals (relative change 1.4e-5)."""
+    return solve_ocp(min_time_climb_problem(), intervals=40, accuracy=5e-5, verify_tol=1e-5)
+
+
+def test_climb_time_converges_to_the_reference(climb):
+    assert climb.success, climb.message
+    coarse = climb.extras["coarser"]
+    assert [coarse.stats["intervals"], climb.stats["intervals"]] == [40, 80]
+    assert abs(climb.final_time - coarse.final_time) < 0.01
+    assert abs(climb.final_time - CLIMB_REFERENCE) < CLIMB_TOLERANCE
+    assert abs(climb.final_time - PUBLISHED) / PUBLISHED < 0.01
+
+
+def test_climb_meets_its_ends_and_bounds(climb):
+    s, problem = climb.samples, climb.problem
+    assert s["h"][-1] == pytest.approx(problem.final["h"], abs=1e-6)
+    assert s["v"][-1] == pytest.approx(problem.final["v"], abs=1e-6)
+    assert np.all(np.abs(s["alpha"]) <= bryson.ALPHA_BOUNDS[1] + 1e-6)
+    assert s["m"][-1] < problem.initial["m"]
+    assert climb.stats["resimulation_miss"] < 1e-5
+
+
+def test_climb_warm_restart_is_fast(climb):
+    again = solve_ocp(
+        min_time_climb_problem(), initial_guess=climb, intervals=40, accuracy=5e-5, verify_tol=1e-5
+    )
+    assert again.success
+    assert again.stats["warm_start"]
+    assert again.iterations < 10
+    assert again.final_time == pytest.approx(climb.final_time, rel=1e-9)
+
+
+def test_costates_follow_the_hamiltonian(climb):
+    """``H = 1 + λᵀ f = 0`` along a free-time, autonomous extremal (docs/model.md §5)."""
+    model, s = climb.problem.model, climb.samples
+    names = model.states.names
+    hamiltonians = []
+    for k in range(5, len(s["t"]) - 5, 10):
+        z = [s[n][k] for n in names]
+        f, _ = model.dynamics(s["t"][k], z, [s["alpha"][k]], climb.problem.parameter_vector)
+        lam = np.array([s[f"lambda_{n}"][k] for n in names])
+        hamiltonians.append(1 + lam @ np.array(f).ravel())
+    assert np.max(np.abs(hamiltonians)) < 1e-2
+
+
+@pytest.fixture(scope="module")
+def glides():
+    problem = sailplane_glide_problem()
+    options = {"tol": 1e-10, "accuracy": 1e-9, "intervals": 20}
+    return (
+        solve_ocp(problem, "collocation", **options),
+        solve_ocp(problem, "multiple_shooting", control_points=3, **options),
+    )
+
+
+def test_sailplane_methods_agree(glides):
+    collocation, shooting = glides
+    assert collocation.success, collocation.message
+    assert shooting.success, shooting.message
+    assert shooting.final_time == pytest.approx(collocation.final_time, rel=1e-8)
+    for name in ("x", "h", "v"):
+        assert shooting.samples[name][-1] == pytest.approx(collocation.samples[name][-1], abs=1e-6)
+
+
+def test_model_pickles_to_the_cached_object():
+    model = sailplane_glide_problem().model
+    assert pickle.loads(pickle.dumps(model)) is model
+
+
+@pytest.mark.parametrize("law, c", [("linear", 0.01), ("quadratic", 1.25e-4)])
+def test_limit_decreases_to_the_paper_time(law, c):
+    paper = bo.solve(bo.Problem.paper(drag=law, c=c), "collocation").final_time
+    times = []
+    for cl_max in (0.25, 0.5, 2.0):
+        solution = solve_ocp(paper_limit_problem(law, c, cl_max), intervals=20, accuracy=1e-8)
+        assert solution.success, solution.message
+        times.append(solution.final_time)
+    assert all(b <= a * (1 + 1e-8) for a, b in itertools.pairwise(times))
+    assert times[0] > paper * (1 + 1e-3)
+    assert times[-1] == pytest.approx(paper, rel=1e-7)
+
+
+def test_a_mach_table_not_covering_the_flight_is_refused():
+    with pytest.raises(ValueError, match="Mach"):
+        AircraftSpec(
+            atmosphere=climb_spec().atmosphere,
+            aero=bryson.aerodynamics(),
+            envelope=FlightEnvelope(height=(0.0, 20000.0), mach=(0.0, 2.5)),
+        )
+
+
+def test_negative_mass_and_area_are_refused():
+    with pytest.raises(ValueError, match="mass"):
+        sailplane_glide_problem(mass=-1.0)
+    with pytest.raises(ValueError, match="reference_area"):
+        ParabolicPolar(reference_area=-1.0, lift_slope=5.0, zero_lift_drag=0.01, induced=0)
+
+
+def test_unreachable_target_fails_clearly():
+    """A sailplane cannot glide 5 km and arrive 500 m higher."""
+    problem = sailplane_glide_problem(target=(5000.0, 1500.0), final_speed=None)
+    solution = solve_ocp(problem, intervals=10, accuracy=0, max_intervals=20, max_iter=200)
+    assert not solution.success
+    assert solution.status is Status.SOLVER_FAILED
+    assert "Ipopt" in solution.message
+
+
+def test_bad_options_name_option_value_and_allowed():
+    problem = sailplane_glide_problem()
+    with pytest.raises(ValueError, match="method"):
+        solve_ocp(problem, "spline")
+    with pytest.raises(ValueError, match=r"'degree'.*got 12"):
+        solve_ocp(problem, degree=12)
+    with pytest.raises(ValueError, match=r"unknown.*allowed"):
+        solve_ocp(problem, mesh="fine")
+    with pytest.raises(ValueError, match="unknown"):
+        min_time_climb_problem(final_speed=300.0)
+    with pytest.raises(ValueError, match="length"):
+        aircraft_model(climb_spec(), -1.0)
+    with pytest.raises(ValueError, match="cl_max"):
+        paper_limit_problem("linear", 0.01, math.inf)
