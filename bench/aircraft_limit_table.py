@@ -28,10 +28,11 @@ CASES = (
 CL_MAX = (0.1, 0.25, 0.5, 1.0, 2.0)
 
 
-def cell(time: float, paper: float, success: bool) -> str:
-    """``t (+excess)`` of one aircraft solve, or its failure."""
-    if not success:
-        return "failed"
+def cell(solution, paper: float) -> str:
+    """``t (+excess)`` of one aircraft solve, or its failure status."""
+    if not solution.success:
+        return str(solution.status)
+    time = solution.final_time
     return f"{time:.6f} ({(time - paper) / paper:+.1e})"
 
 
@@ -45,7 +46,7 @@ def main() -> None:
         cells = [law, f"{c:g}", f"{paper:.6f}"]
         for cl_max in CL_MAX:
             solution = solve_ocp(paper_limit_problem(law, c, cl_max), intervals=20)
-            cells.append(cell(solution.final_time, paper, solution.success))
+            cells.append(cell(solution, paper))
         print("| " + " | ".join(cells) + " |", flush=True)
 
 

@@ -1,0 +1,104 @@
+"""Figures of an aircraft study (docs/aircraft.md): path, Mach-height plane, controls and loads.
+
+Each figure is written as PNG and PDF. Inputs are the trajectory columns of
+:func:`~brach_ocp.studies.aircraft_study.run_aircraft_study` (``{name: (header, values)}``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+#: Energy heights of the contours in the Mach-height figure, m.
+ENERGY_LEVELS = 12
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, folder: Path, name: str) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / f"{name}.{suffix}" for suffix in ("png", "pdf")]
+    for path in paths:
+        fig.savefig(path, dpi=150, bbox_inches="tight")
+    return paths
+
+
+def _path_figure(plt, config, trajectories: dict) -> object:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for method, columns in trajectories.items():
+        ax.plot(columns["x"][1] / 1000, columns["h"][1] / 1000, label=method)
+    ax.set_xlabel("range x (km)")
+    ax.set_ylabel("height h (km)")
+    ax.set_title(f"{config.title}: height vs range")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _mach_height_figure(plt, config, trajectories: dict) -> object:
+    spec = config.problem.model.notes["spec"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    all_h = np.concatenate([c["h"][1] for c in trajectories.values()])
+    all_m = np.concatenate([c["mach"][1] for c in trajectories.values()])
+    heights = np.linspace(0.0, 1.1 * max(all_h.max(), 1.0), 80)
+    machs = np.linspace(0.0, 1.1 * max(all_m.max(), 0.1), 80)
+    sound = np.array([float(spec.atmosphere.state(h).speed_of_sound) for h in heights])
+    speed = machs[None, :] * sound[:, None]
+    energy = heights[:, None] + speed**2 / (2 * spec.gravity)
+    contours = ax.contour(
+        machs, heights / 1000, energy / 1000, ENERGY_LEVELS, colors="0.7", linewidths=0.8
+    )
+    ax.clabel(contours, fmt="%.0f km", fontsize=7)
+    for method, columns in trajectories.items():
+        ax.plot(columns["mach"][1], columns["h"][1] / 1000, label=method)
+    ax.set_xlabel("Mach number M")
+    ax.set_ylabel("height h (km)")
+    ax.set_title("Mach-height path over energy-height contours (km)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left")
+    return fig
+
+
+def _controls_figure(plt, config, trajectories: dict) -> object:
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    rows = (
+        ("alpha", "α (deg)", np.degrees),
+        ("n", "load factor n", None),
+        ("thrust", "thrust T (kN)", lambda v: v / 1000),
+    )
+    for ax, (name, label, convert) in zip(axes, rows, strict=True):
+        for method, columns in trajectories.items():
+            values = columns[name][1]
+            ax.plot(columns["t"][1], convert(values) if convert else values, label=method)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"{config.title}: angle of attack, load factor and thrust")
+    axes[0].legend()
+    axes[-1].set_xlabel("time t (s)")
+    fig.tight_layout()
+    return fig
+
+
+def draw_aircraft_figures(config, trajectories: dict, folder: Path) -> list[Path]:
+    """Draw the three figures of a study; nothing when no method produced a path."""
+    if not trajectories:
+        return []
+    plt = _pyplot()
+    written = []
+    for name, draw in (
+        ("height_vs_range", _path_figure),
+        ("mach_height", _mach_height_figure),
+        ("alpha_load_thrust", _controls_figure),
+    ):
+        fig = draw(plt, config, trajectories)
+        written += _save(fig, folder, name)
+        plt.close(fig)
+    return written

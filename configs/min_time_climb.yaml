@@ -1,0 +1,14 @@
+# Bryson's minimum time to climb (Bryson, Desai & Hoffman, J. Aircraft 6(6), 1969; docs/aircraft.md).
+# Units: keys ending in _deg are degrees, _km kilometres, _m metres, _kg kilograms; speeds m/s.
+title: "Bryson's minimum time to climb"
+aircraft: bryson
+problem:
+  h_initial_m: 0
+  mach_initial: 0.38
+  mass_initial_kg: 19050.8795
+  h_final_km: 19.99488      # 65 600 ft
+  mach_final: 1.0
+  alpha_max_deg: 20         # |alpha| <= 20 deg (GPOPS/PSOPT); dymos uses 8 deg
+methods:
+  collocation: {intervals: 40, accuracy: 1.0e-6}
+output: results/min_time_climb
