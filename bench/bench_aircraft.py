@@ -34,11 +34,7 @@ def row(name: str, value: float, unit: str, bar: str = "") -> None:
 
 def iterations(solution) -> int:
     """Ipopt iterations over every level of a ladder."""
-    total, level = 0, solution
-    while level is not None:
-        total += level.iterations
-        level = level.extras.get("coarser")
-    return total
+    return sum(level[3] for level in solution.stats["levels"])
 
 
 def main() -> None:

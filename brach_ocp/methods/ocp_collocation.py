@@ -27,14 +27,12 @@ from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,
     box_bounds,
-    end_miss,
     failed_solution,
     lagrange_basis,
     linear_guess,
     make_solvers,
     matching_start,
     refinement,
-    resimulate,
     warm_or_cold,
 )
 from brach_ocp.methods.options import bounded
@@ -288,9 +286,13 @@ class OcpCollocation:
         )
         duration = float(blocks["duration"][0, 0]) * scaling.time_scale
         per_interval = physical_u.reshape(-1, n, d).transpose(1, 0, 2)
-        simulated = resimulate(
-            problem, tuple(self.scheme.tau[1:]), blocks["nodes"][:, 0], per_interval, duration
-        )
+        verification = {
+            "roots": tuple(self.scheme.tau[1:]),
+            "first": blocks["nodes"][:, 0],
+            "last": blocks["nodes"][:, -1],
+            "controls": per_interval,
+            "duration": duration,
+        }
         tau = np.linspace(0.0, 1.0, n + 1)
         states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
         samples = {"t": tau * duration}
@@ -310,18 +312,18 @@ class OcpCollocation:
                 **result.stats,
                 "intervals": n,
                 "degree": d,
-                **end_miss(problem, simulated, blocks["nodes"][:, -1]),
                 "cost": result.cost * scaling.time_scale,
             },
             samples=samples,
             warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
             extras={
+                "verification": verification,
                 "scaled": {
                     "tau": tau,
                     "states": blocks["nodes"],
                     "controls": self._node_controls(blocks["controls"]),
                     "duration": float(blocks["duration"][0, 0]),
-                }
+                },
             },
         )
 

@@ -263,10 +263,20 @@ def warm_or_cold(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
     return result
 
 
+#: Ipopt options added to ``direct.ipopt_options``: no relaxation of the bounds, so that a
+#: solution lies exactly within them and restarts warm (with relaxed bounds, warm starts of the
+#: climb on fine grids, where ``h >= 0`` is active along the take-off run, needed ~100
+#: iterations or failed Ipopt's restoration).
+EXACT_BOUNDS = {"ipopt.bound_relax_factor": 0.0}
+
+
 def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> dict:
-    """Cold and warm Ipopt solvers of one NLP (options of ``direct.ipopt_options``)."""
+    """Cold and warm Ipopt solvers of one NLP (``direct.ipopt_options`` and
+    :data:`EXACT_BOUNDS`)."""
     return {
-        warm: ca.nlpsol(f"{name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm))
+        warm: ca.nlpsol(
+            f"{name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm) | EXACT_BOUNDS
+        )
         for warm in (False, True)
     }
 
@@ -293,7 +303,17 @@ def end_miss(problem: OcpProblem, simulated: np.ndarray, transcribed: np.ndarray
 
 def verified(problem: OcpProblem, solution: Solution, tolerance: float) -> Solution:
     """``solution``, or ``Status.VERIFICATION_FAILED`` when its re-simulated end state misses
-    the transcribed one by more than ``tolerance`` (scaled units, docs/model.md §9)."""
+    the transcribed one by more than ``tolerance`` (scaled units, docs/model.md §9).
+
+    ``solution.extras["verification"]`` holds what the re-simulation needs: the control
+    ``roots``, the ``first`` and ``last`` scaled nodes, the ``controls`` per interval and the
+    ``duration``; the miss goes into ``stats``.
+    """
+    data = solution.extras["verification"]
+    simulated = resimulate(
+        problem, data["roots"], data["first"], data["controls"], data["duration"]
+    )
+    solution.stats |= end_miss(problem, simulated, data["last"])
     miss = solution.stats["resimulation_miss"]
     if not miss <= tolerance:
         solution.status = Status.VERIFICATION_FAILED
@@ -314,7 +334,8 @@ def refinement(
     """Double the intervals from ``first`` until the final time changes by at most
     ``options.accuracy`` (relative) from one level to the next.
 
-    ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level. The
+    ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level;
+    ``stats["levels"]`` lists ``(intervals, final time, status, iterations)`` of each. The
     accepted solution carries ``stats["error_estimate"]`` (that relative change) and
     ``extras["coarser"]``. A failed first level is retried on twice the intervals; a failure
     after a solved level ends the ladder with its status; no level within
@@ -324,7 +345,7 @@ def refinement(
     coarse, intervals, levels = None, first, []
     while intervals <= max(options.max_intervals, first):
         solution = attempt(intervals, coarse)
-        levels.append((intervals, solution.final_time, str(solution.status)))
+        levels.append((intervals, solution.final_time, str(solution.status), solution.iterations))
         solution.stats["levels"] = list(levels)
         if not solution.success:
             if coarse is not None or intervals * 2 > options.max_intervals:

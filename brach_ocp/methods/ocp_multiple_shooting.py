@@ -22,14 +22,12 @@ from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,
     box_bounds,
-    end_miss,
     failed_solution,
     lagrange_basis,
     linear_guess,
     make_solvers,
     matching_start,
     refinement,
-    resimulate,
     warm_or_cold,
 )
 from brach_ocp.methods.options import bounded
@@ -244,9 +242,13 @@ class OcpMultipleShooting:
         physical = scaling.control_offset[:, None, None] + scaling.control_scale[:, None, None] * (
             values
         )
-        simulated = resimulate(
-            problem, self.roots, blocks["nodes"][:, 0], physical.transpose(2, 0, 1), duration
-        )
+        verification = {
+            "roots": self.roots,
+            "first": blocks["nodes"][:, 0],
+            "last": blocks["nodes"][:, -1],
+            "controls": physical.transpose(2, 0, 1),
+            "duration": duration,
+        }
         node_u = self._node_controls(blocks["controls"])
         states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
         controls = scaling.control_offset[:, None] + scaling.control_scale[:, None] * node_u
@@ -268,17 +270,17 @@ class OcpMultipleShooting:
                 **result.stats,
                 "intervals": n,
                 "control_points": d,
-                **end_miss(problem, simulated, blocks["nodes"][:, -1]),
             },
             samples=samples,
             warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
             extras={
+                "verification": verification,
                 "scaled": {
                     "tau": tau,
                     "states": blocks["nodes"],
                     "controls": node_u,
                     "duration": float(blocks["duration"][0, 0]),
-                }
+                },
             },
         )
 

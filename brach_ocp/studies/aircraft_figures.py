@@ -53,15 +53,16 @@ def _mach_height_figure(plt, config, trajectories: dict) -> object:
     sound = np.array([float(spec.atmosphere.state(h).speed_of_sound) for h in heights])
     speed = machs[None, :] * sound[:, None]
     energy = heights[:, None] + speed**2 / (2 * spec.gravity)
+    unit, factor = ("km", 1000.0) if energy.max() > 5000.0 else ("m", 1.0)
     contours = ax.contour(
-        machs, heights / 1000, energy / 1000, ENERGY_LEVELS, colors="0.7", linewidths=0.8
+        machs, heights / 1000, energy / factor, ENERGY_LEVELS, colors="0.7", linewidths=0.8
     )
-    ax.clabel(contours, fmt="%.0f km", fontsize=7)
+    ax.clabel(contours, fmt=f"%.0f {unit}", fontsize=7)
     for method, columns in trajectories.items():
         ax.plot(columns["mach"][1], columns["h"][1] / 1000, label=method)
     ax.set_xlabel("Mach number M")
     ax.set_ylabel("height h (km)")
-    ax.set_title("Mach-height path over energy-height contours (km)")
+    ax.set_title(f"Mach-height path over contours of the energy height h + v²/(2g) ({unit})")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left")
     return fig
