@@ -35,6 +35,7 @@ from brach_ocp.aircraft.limit import paper_limit_problem
 from brach_ocp.aircraft.model import aircraft_model
 from brach_ocp.methods.ocp_api import solve_ocp
 from brach_ocp.solution import Status
+from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
 
 CLIMB_REFERENCE, CLIMB_TOLERANCE = 320.691, 0.05
 PUBLISHED = 321.0
@@ -163,3 +164,55 @@ def test_bad_options_name_option_value_and_allowed():
         aircraft_model(climb_spec(), -1.0)
     with pytest.raises(ValueError, match="cl_max"):
         paper_limit_problem("linear", 0.01, math.inf)
+
+
+def _config(tmp_path, text: str):
+    path = tmp_path / "case.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_shipped_aircraft_configs_load():
+    for name in ("min_time_climb", "sailplane"):
+        config = load_aircraft_config(f"configs/{name}.yaml")
+        assert config.aircraft in ("bryson", "sailplane")
+    climb_config = load_aircraft_config("configs/min_time_climb.yaml")
+    assert climb_config.problem.final["h"] == pytest.approx(19994.88)
+    assert climb_config.problem.control_bounds["alpha"][1] == pytest.approx(math.radians(20))
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("aircraft: bryson\nspeed: 3\n", ["case.yaml", "speed", "top-level"]),
+        ("aircraft: jumbo\n", ["aircraft", "'jumbo'", "bryson"]),
+        ("aircraft: bryson\nproblem: {h_final_feet: 3}\n", ["problem.h_final_feet", "h_final_km"]),
+        ("aircraft: bryson\nproblem: {mach_final: fast}\n", ["problem.mach_final", "'fast'"]),
+        ("aircraft: sailplane\nproblem: {mass_kg: -5}\n", ["problem", "mass"]),
+        ("aircraft: bryson\nmethods: {collocation: {degree: 0}}\n", ["degree", "got 0"]),
+        ("aircraft: bryson\nmethods: {spline: {}}\n", ["methods.spline", "collocation"]),
+    ],
+)
+def test_bad_aircraft_configs_name_file_key_value(tmp_path, text, words):
+    with pytest.raises(ValueError) as error:
+        load_aircraft_config(_config(tmp_path, text))
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_sailplane_study_writes_tables_report_and_figures(tmp_path):
+    config = _config(
+        tmp_path,
+        "aircraft: sailplane\nmethods: {collocation: {intervals: 20, accuracy: 0, verify_tol: 1.0e-3}}\n",
+    )
+    solutions = run_aircraft_study(config, tmp_path / "out")
+    assert solutions["collocation"].success
+    out = tmp_path / "out"
+    header = (out / "trajectories" / "collocation.csv").read_text().splitlines()[0]
+    assert header.startswith("t [s],x [m],h [m],v [m/s]")
+    assert "n [1]" in header and "thrust [N]" in header
+    assert "collocation" in (out / "summary.csv").read_text()
+    for name in ("height_vs_range", "mach_height", "alpha_load_thrust"):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 0
+        assert (out / "figures" / f"{name}.pdf").stat().st_size > 0
+    assert "figures/mach_height.png" in (out / "report.md").read_text()

@@ -251,7 +251,7 @@ def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
 
 def warm_or_cold(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
     """Solve warm (primal-dual start) when ``warm``; if that fails, solve again cold from the
-    same primal point (a warm start that sits on relaxed bounds can fail Ipopt's restoration)."""
+    same primal point (a warm start with active bounds can fail Ipopt's restoration)."""
     result = run_ipopt(solvers, arguments, warm)
     if warm and not result.stats["solver_success"]:
         cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
