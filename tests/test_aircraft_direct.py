@@ -203,7 +203,8 @@ def test_bad_aircraft_configs_name_file_key_value(tmp_path, text, words):
 def test_sailplane_study_writes_tables_report_and_figures(tmp_path):
     config = _config(
         tmp_path,
-        "aircraft: sailplane\nmethods: {collocation: {intervals: 20, accuracy: 0, verify_tol: 1.0e-3}}\n",
+        "aircraft: sailplane\n"
+        "methods: {collocation: {intervals: 20, accuracy: 0, verify_tol: 1.0e-3}}\n",
     )
     solutions = run_aircraft_study(config, tmp_path / "out")
     assert solutions["collocation"].success
