@@ -17,7 +17,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, NoReturn
 
 from brach_ocp.model.glide import GLIDE_DATA
@@ -250,6 +252,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     if args.out is not None and not args.out.strip():
         raise UserError("--out: expected a folder path, got an empty string")
+    if _is_aircraft(args.config):
+        return _run_aircraft(args)
     config = load_config(args.config)
     progress = "none" if args.quiet else "bar" if console.stream().isatty() else "lines"
     report = run_study(
@@ -265,6 +269,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(report.paragraph())
     return 1 if report.failed else 0
+
+
+def _is_aircraft(path: str) -> bool:
+    """True for a config with a top-level ``aircraft:`` key (docs/aircraft.md)."""
+    from brach_ocp.studies.aircraft_study import is_aircraft_config
+    from brach_ocp.studies.config_yaml import load_yaml, read_config_text
+
+    data, _ = load_yaml(read_config_text(Path(path)), path)
+    return is_aircraft_config(data)
+
+
+def _run_aircraft(args: argparse.Namespace) -> int:
+    """``run`` on an aircraft config: its problem by each of its methods, then the report."""
+    from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
+
+    try:
+        config = load_aircraft_config(args.config)
+    except (TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+    start = time.perf_counter()
+    solutions = run_aircraft_study(config, args.out)
+    if not args.quiet:
+        outcome = ", ".join(
+            f"{method}: {s.final_time:.6f} s" if s.success else f"{method}: {s.status}"
+            for method, s in solutions.items()
+        )
+        print(f"{args.config}: {outcome} ({time.perf_counter() - start:.1f} s)")
+    return 0 if all(s.success for s in solutions.values()) else 1
 
 
 def _cmd_show(args: argparse.Namespace) -> int:

@@ -12,4 +12,5 @@ problem:
 methods:
   collocation: {intervals: 20, accuracy: 1.0e-9, tol: 1.0e-10}
   multiple_shooting: {intervals: 20, control_points: 3, accuracy: 1.0e-9, tol: 1.0e-10}
+  indirect: {segments: 16}  # from the costates of the direct solution above (NLP multipliers)
 output: results/sailplane

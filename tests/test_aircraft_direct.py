@@ -220,3 +220,16 @@ def test_sailplane_study_writes_tables_report_and_figures(tmp_path):
         assert (out / "figures" / f"{name}.png").stat().st_size > 0
         assert (out / "figures" / f"{name}.pdf").stat().st_size > 0
     assert "figures/mach_height.png" in (out / "report.md").read_text()
+
+
+#: Direct against indirect on the sailplane (every path constraint inactive), relative.
+SAILPLANE_INDIRECT_TOL = 1e-8
+
+
+def test_sailplane_indirect_from_the_direct_costates_agrees():
+    problem = sailplane_glide_problem()
+    direct = solve_ocp(problem, "collocation")
+    indirect = solve_ocp(problem, "indirect", initial_guess=direct, segments=16)
+    assert direct.success and indirect.success, indirect.message
+    assert indirect.final_time == pytest.approx(direct.final_time, rel=SAILPLANE_INDIRECT_TOL)
+    assert np.max(np.abs(indirect.samples["H"])) <= SAILPLANE_INDIRECT_TOL

@@ -6,17 +6,65 @@ these methods take any model's problem and have their own small registry, :data:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from brach_ocp.methods.ocp_collocation import OcpCollocationMethod
 from brach_ocp.methods.ocp_multiple_shooting import OcpMultipleShootingMethod
-from brach_ocp.methods.options import parse_options
+from brach_ocp.methods.options import bounded, parse_options
+from brach_ocp.methods.pontryagin import solve_pontryagin
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution
+from brach_ocp.solution import Solution, failure
+
+
+@dataclass(frozen=True)
+class OcpIndirectOptions:
+    """Options of the indirect method on any model (:func:`~brach_ocp.methods.pontryagin.
+    solve_pontryagin`).
+
+    Attributes
+    ----------
+    segments : int
+        Multiple-shooting segments of the boundary-value problem.
+    tol : float
+        Newton tolerance on the scaled residuals.
+    max_iter : int
+        Newton iteration limit.
+    """
+
+    segments: int = bounded(16, 1, 2000)
+    tol: float = bounded(1e-10, 1e-14, 1e-2)
+    max_iter: int = bounded(50, 1, 10000)
+
+
+class OcpIndirectMethod:
+    """``"indirect"``: the Pontryagin boundary-value problem (docs/model.md §5), started from
+    the costates of ``initial_guess`` or, without one, of a collocation solve."""
+
+    name = "indirect"
+    Options = OcpIndirectOptions
+
+    def solve(self, problem: OcpProblem, options: OcpIndirectOptions, guess) -> Solution:
+        """Start from the direct costates (NLP multipliers), then shoot."""
+        if guess is None or not any(k.startswith("lambda_") for k in guess.samples):
+            guess = OCP_METHODS["collocation"].solve(
+                problem, OcpCollocationMethod.Options(), None
+            )
+            if not guess.success:
+                return failure(
+                    problem, self.name, guess.status, f"no direct start: {guess.message}"
+                )
+        solution = solve_pontryagin(
+            problem, guess, options.segments, options.tol, options.max_iter
+        )
+        solution.method = self.name
+        return solution
+
 
 #: Method name -> method object (``name``, ``Options``, ``solve(problem, options, guess)``).
 OCP_METHODS = {
-    method.name: method for method in (OcpCollocationMethod(), OcpMultipleShootingMethod())
+    method.name: method
+    for method in (OcpCollocationMethod(), OcpMultipleShootingMethod(), OcpIndirectMethod())
 }
 
 
@@ -50,8 +98,8 @@ def solve_ocp(
     problem : OcpProblem
         The problem (a :class:`~brach_ocp.methods.ocp_common.FreeStartProblem` for free
         initial states).
-    method : {"collocation", "multiple_shooting"}
-        The transcription.
+    method : {"collocation", "multiple_shooting", "indirect"}
+        A transcription, or the indirect method started from a direct solution's costates.
     initial_guess : Solution, optional
         A previous solution: a primal-dual warm start when it came from the same
         transcription (model, path constraints, grid), else an interpolated first guess.

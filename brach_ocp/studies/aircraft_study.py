@@ -25,7 +25,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import yaml
 
 from brach_ocp.aircraft.climb import min_time_climb_problem
 from brach_ocp.aircraft.dynamics import flight_condition, specific_energy
@@ -33,6 +32,7 @@ from brach_ocp.aircraft.glider import sailplane_glide_problem
 from brach_ocp.methods.ocp_api import OCP_METHODS, ocp_options, solve_ocp
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution
+from brach_ocp.studies.config_yaml import load_yaml, read_config_text
 
 _TOP_KEYS = ("title", "aircraft", "problem", "methods", "output")
 _KM, _DEG = 1000.0, math.pi / 180.0
@@ -137,7 +137,7 @@ def load_aircraft_config(path: str | Path) -> AircraftStudyConfig:
         and what is allowed.
     """
     path = Path(path)
-    data = yaml.safe_load(path.read_text())
+    data, _ = load_yaml(read_config_text(path), str(path))  # bounded size, depth and aliases
     if not is_aircraft_config(data):
         raise _error(path, "aircraft", None, f"a top-level key with one of {sorted(_FACTORIES)}")
     for key in data:
@@ -211,12 +211,16 @@ _SUMMARY = (
     "wall_time",
     "intervals",
     "error_estimate",
+    "dt_rel_vs_first",
     "message",
 )
 
 
-def _summary_row(solution: Solution) -> list[Any]:
+def _summary_row(solution: Solution, first: Solution) -> list[Any]:
+    """One row; ``dt_rel_vs_first`` compares the final time with the config's first method."""
     stats = solution.stats
+    both = solution.success and first.success
+    change = abs(solution.final_time - first.final_time) / first.final_time if both else ""
     return [
         solution.method,
         str(solution.status),
@@ -225,6 +229,7 @@ def _summary_row(solution: Solution) -> list[Any]:
         solution.wall_time,
         stats.get("intervals", ""),
         stats.get("error_estimate", ""),
+        change,
         solution.message,
     ]
 
@@ -248,10 +253,15 @@ def run_aircraft_study(
         config = load_aircraft_config(config)
     out = Path(out_dir) if out_dir is not None else config.output
     (out / "trajectories").mkdir(parents=True, exist_ok=True)
-    solutions = {
-        name: solve_ocp(config.problem, name, **options) for name, options in config.methods.items()
-    }
-    _write_csv(out / "summary.csv", list(_SUMMARY), [_summary_row(s) for s in solutions.values()])
+    solutions: dict[str, Solution] = {}
+    direct = None  # the indirect method starts from the costates of the last direct success
+    for name, options in config.methods.items():
+        solutions[name] = solve_ocp(config.problem, name, initial_guess=direct, **options)
+        if name != "indirect" and solutions[name].success:
+            direct = solutions[name]
+    first = next(iter(solutions.values()))
+    rows = [_summary_row(s, first) for s in solutions.values()]
+    _write_csv(out / "summary.csv", list(_SUMMARY), rows)
     trajectories = {}
     for name, solution in solutions.items():
         if solution.samples:
