@@ -18,7 +18,7 @@ from nbclient import NotebookClient
 #: Folder of the notebooks (also the working directory of their kernels).
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 #: The notebooks README lists; any other notebook in the folder is run and checked too.
-REQUIRED = ("explore.ipynb", "paper.ipynb", "convergence.ipynb")
+REQUIRED = ("explore.ipynb", "paper.ipynb", "convergence.ipynb", "aircraft.ipynb")
 #: Seconds any one cell may run before the test fails.
 CELL_TIMEOUT = 300
 #: Kernel to run them on (the environment's own Python, ipykernel).
