@@ -45,7 +45,9 @@ def markdown_rows(text: str) -> list[list[str]]:
 
 
 def readme_paper_table() -> list[list[str]]:
-    return [row for row in markdown_rows(README) if row[0] in ("constant", "linear", "quadratic")]
+    """The rows of the table in README's section on the paper's study."""
+    section = README.split("## The paper's study", 1)[1].split("\n## ", 1)[0]
+    return [row for row in markdown_rows(section) if row[0] in ("constant", "linear", "quadratic")]
 
 
 def test_every_number_of_the_paper_table_is_in_the_report():
