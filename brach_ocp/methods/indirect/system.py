@@ -7,7 +7,6 @@ the model's named parameters.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -16,6 +15,8 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.pontryagin.shooting import casadi_message as _casadi_error
+from brach_ocp.methods.pontryagin.system import CVODES_OPTIONS, ShootingSettings
 from brach_ocp.model.dynamics import euler_lagrange
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
@@ -24,13 +25,7 @@ from brach_ocp.model.problem import Problem
 #: more accurate per step and several times faster than BDF at tolerances near 1e-12; the
 #: sensitivities only steer Newton, so they stay out of the error test. The step limit per
 #: segment stops a path on which ``v -> 0``.
-_CVODES_OPTIONS = {
-    "linear_multistep_method": "adams",
-    "nonlinear_solver_iteration": "functional",
-    "fsens_err_con": False,
-    "max_num_steps": 5_000,
-    "disable_internal_warnings": True,
-}
+_CVODES_OPTIONS = {**CVODES_OPTIONS, "max_num_steps": 5_000}  # shorter: stops v -> 0 early
 
 #: Newton iterations of one continuation step: a step that needs more is too long.
 _TRIAL_MAX_ITER = 10
@@ -38,16 +33,6 @@ _TRIAL_MAX_ITER = 10
 _RESIDUAL_SLACK = 10.0
 #: Re-integration noise in the end values, in units of the integrator tolerance.
 _NOISE_SLACK = 1e4
-
-@dataclass(frozen=True)
-class ShootingSettings:
-    """What a built shooting system depends on besides the drag law."""
-
-    segments: int
-    integrator_tol: float
-    tol: float
-    max_iter: int
-
 
 def _symbolic_scales(model: OptimalControlModel, p):
     """``L``, ``V = sqrt(v0² + g L)`` and ``λ`` scale ``L / V³`` from the parameters ``p``."""
@@ -242,11 +227,3 @@ def accepted_residual(tol: float, integrator_tol: float) -> float:
     return max(_RESIDUAL_SLACK * tol, _NOISE_SLACK * integrator_tol)
 
 
-def _casadi_error(error: Exception) -> str:
-    """A one-line account of a CasADi exception (the CVODES flag when there is one)."""
-    text = str(error)
-    flag = re.search(r"\b(CV_[A-Z_]+)\b", text)
-    if flag:
-        return f"integration failed (CVODES {flag.group(1)}: the path runs into a singularity)"
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    return f"CasADi error ({lines[-1] if lines else type(error).__name__})"
