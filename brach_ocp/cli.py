@@ -195,7 +195,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
     problem = _problem(args)
     try:
-        solution = bo.solve(problem, method=args.method, **_options(args.option, qualified=False))
+        options = _options(args.option, qualified=False)
+        solution = bo.solve(problem, method=args.method, verbose=args.verbose, **options)
     except (TypeError, ValueError) as error:
         raise UserError(str(error)) from None
     raise_if_interrupted()

@@ -12,6 +12,7 @@ import yaml
 
 from brach_ocp.methods import METHODS
 from brach_ocp.model.problem import PAPER_DATA
+from brach_ocp.studies.aircraft_study import is_aircraft_config, load_aircraft_config
 from brach_ocp.studies.config import ConfigError, load_config, parse_config
 from brach_ocp.studies.config_yaml import MAX_CONFIG_BYTES, MAX_DEPTH
 
@@ -41,6 +42,10 @@ def expected_message(path: Path) -> str:
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_shipped_configs_are_valid(path):
+    if is_aircraft_config(yaml.safe_load(path.read_text())):
+        aircraft = load_aircraft_config(path)
+        assert aircraft.methods and str(aircraft.output).startswith("results/")
+        return
     config = load_config(path)
     assert config.laws and config.methods
     assert config.output.startswith("results/")
