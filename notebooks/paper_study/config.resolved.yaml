@@ -48,6 +48,8 @@ methods:
     substeps: 16
     tol: 1.0e-12
     max_iter: 200
+    accuracy: 1.0e-08
+    max_n: 40
 compare:
 - - collocation
   - indirect
