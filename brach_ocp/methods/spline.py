@@ -394,7 +394,8 @@ class SplineTranscription:
         samples = self._samples(problem, blocks["ordinates"])
         cost = float(result["f"])
         resimulated = samples["t"][-1] * problem.speed_scale / problem.length
-        info["integration_error"] = float(abs(resimulated - cost) / abs(cost))
+        with np.errstate(divide="ignore", invalid="ignore"):  # a failed solve may have J = 0
+            info["integration_error"] = float(np.abs(resimulated - cost) / np.abs(cost))
         least = min(np.min(blocks["speeds"]), np.min(samples["v"]) / problem.speed_scale)
         status, message = _status(info, least)
         if status is not Status.SOLVED:
