@@ -31,10 +31,18 @@ def _save(fig, folder: Path, name: str) -> list[Path]:
     return paths
 
 
+#: Line styles per method, so that paths that coincide stay distinguishable.
+STYLES = ({"ls": "-", "lw": 2.6, "alpha": 0.55}, {"ls": "--", "lw": 1.6}, {"ls": ":", "lw": 1.6})
+
+
+def _style(index: int) -> dict:
+    return STYLES[index % len(STYLES)]
+
+
 def _path_figure(plt, config, trajectories: dict) -> object:
     fig, ax = plt.subplots(figsize=(7, 4))
-    for method, columns in trajectories.items():
-        ax.plot(columns["x"][1] / 1000, columns["h"][1] / 1000, label=method)
+    for k, (method, columns) in enumerate(trajectories.items()):
+        ax.plot(columns["x"][1] / 1000, columns["h"][1] / 1000, label=method, **_style(k))
     ax.set_xlabel("range x (km)")
     ax.set_ylabel("height h (km)")
     ax.set_title(f"{config.title}: height vs range")
@@ -58,8 +66,8 @@ def _mach_height_figure(plt, config, trajectories: dict) -> object:
         machs, heights / 1000, energy / factor, ENERGY_LEVELS, colors="0.7", linewidths=0.8
     )
     ax.clabel(contours, fmt=f"%.0f {unit}", fontsize=7)
-    for method, columns in trajectories.items():
-        ax.plot(columns["mach"][1], columns["h"][1] / 1000, label=method)
+    for k, (method, columns) in enumerate(trajectories.items()):
+        ax.plot(columns["mach"][1], columns["h"][1] / 1000, label=method, **_style(k))
     ax.set_xlabel("Mach number M")
     ax.set_ylabel("height h (km)")
     ax.set_title(f"Mach-height path over contours of the energy height h + v²/(2g) ({unit})")
@@ -76,9 +84,10 @@ def _controls_figure(plt, config, trajectories: dict) -> object:
         ("thrust", "thrust T (kN)", lambda v: v / 1000),
     )
     for ax, (name, label, convert) in zip(axes, rows, strict=True):
-        for method, columns in trajectories.items():
+        for k, (method, columns) in enumerate(trajectories.items()):
             values = columns[name][1]
-            ax.plot(columns["t"][1], convert(values) if convert else values, label=method)
+            shown = convert(values) if convert else values
+            ax.plot(columns["t"][1], shown, label=method, **_style(k))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].set_title(f"{config.title}: angle of attack, load factor and thrust")
