@@ -285,6 +285,7 @@ def _run_aircraft(args: argparse.Namespace) -> int:
     """``run`` on an aircraft config: its problem by each of its methods, then the report."""
     from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
 
+    args.resumable = False  # an aircraft study writes its folder only when every method ran
     try:
         config = load_aircraft_config(args.config)
     except (TypeError, ValueError) as error:
@@ -409,7 +410,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return _run_command(args)
         except KeyboardInterrupt as interrupt:
-            hint = "; finished cases are kept: continue with --resume" * (args.command == "run")
+            resumable = args.command == "run" and getattr(args, "resumable", True)
+            hint = "; finished cases are kept: continue with --resume" * resumable
             name = str(interrupt) or "SIGINT"
             stream.write(f"brach-ocp {args.command}: interrupted ({name}){hint}\n")
             return 130

@@ -25,6 +25,11 @@ from __future__ import annotations
 import itertools
 import math
 import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -233,3 +238,22 @@ def test_sailplane_indirect_from_the_direct_costates_agrees():
     assert direct.success and indirect.success, indirect.message
     assert indirect.final_time == pytest.approx(direct.final_time, rel=SAILPLANE_INDIRECT_TOL)
     assert np.max(np.abs(indirect.samples["H"])) <= SAILPLANE_INDIRECT_TOL
+
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Seconds an interrupted run may take to stop.
+STOP_WITHIN = 10.0
+
+
+def test_an_interrupted_aircraft_run_exits_130_and_writes_nothing(tmp_path):
+    config = tmp_path / "climb.yaml"
+    text = (ROOT / "configs" / "min_time_climb.yaml").read_text()
+    config.write_text(text.replace("accuracy: 1.0e-6", "accuracy: 1.0e-10"))  # a long run
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "brach_ocp", "run", str(config), "--out", str(out)]
+    run = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    run.send_signal(signal.SIGINT)
+    assert run.wait(timeout=STOP_WITHIN) == 130
+    assert run.stderr.read().strip() == "brach-ocp run: interrupted (SIGINT)"
+    assert not out.exists()

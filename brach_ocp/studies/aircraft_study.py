@@ -33,6 +33,7 @@ from brach_ocp.methods.ocp_api import OCP_METHODS, ocp_options, solve_ocp
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution
 from brach_ocp.studies.config_yaml import load_yaml, read_config_text
+from brach_ocp.studies.signals import raise_if_interrupted
 
 _TOP_KEYS = ("title", "aircraft", "problem", "methods", "output")
 _KM, _DEG = 1000.0, math.pi / 180.0
@@ -252,13 +253,14 @@ def run_aircraft_study(
     if not isinstance(config, AircraftStudyConfig):
         config = load_aircraft_config(config)
     out = Path(out_dir) if out_dir is not None else config.output
-    (out / "trajectories").mkdir(parents=True, exist_ok=True)
     solutions: dict[str, Solution] = {}
     direct = None  # the indirect method starts from the costates of the last direct success
     for name, options in config.methods.items():
         solutions[name] = solve_ocp(config.problem, name, initial_guess=direct, **options)
+        raise_if_interrupted()  # Ipopt may swallow a Ctrl-C: a run stopped writes nothing
         if name != "indirect" and solutions[name].success:
             direct = solutions[name]
+    (out / "trajectories").mkdir(parents=True, exist_ok=True)  # after solving: nothing half-done
     first = next(iter(solutions.values()))
     rows = [_summary_row(s, first) for s in solutions.values()]
     _write_csv(out / "summary.csv", list(_SUMMARY), rows)
