@@ -66,12 +66,6 @@ class DragLaw:
         """True if ``r(v, y; 0) = 0`` at a probe point, so that ``c = 0`` means no drag."""
         return float(self.function(1.234, 0.0, 0.567)) == 0.0
 
-    @cached_property
-    def depends_on_height(self) -> bool:
-        """True if the expression depends on the height ``y``."""
-        v, c, y = ca.SX.sym("v"), ca.SX.sym("c"), ca.SX.sym("y")
-        return bool(ca.depends_on(ca.SX(self.expression(v, c, y)), y))
-
 
 def _none(v, c, y):
     return 0 * v
