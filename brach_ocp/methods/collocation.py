@@ -10,7 +10,7 @@ The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` o
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property, lru_cache, partial
 from typing import Literal
 
 import casadi as ca
@@ -105,8 +105,13 @@ class CollocationScheme:
         return cls(tau, derivative, end, integration[-1], integration[:-1])
 
 
-#: Problems (end points, v0, g) whose packed bounds a transcription keeps.
+#: Problems (end points, v0, g) whose packed bounds and guesses a transcription keeps.
 _BOUNDS_CACHE = 64
+
+
+def _geometry(problem: Problem) -> tuple[float, ...]:
+    """What the bounds and the frictionless guess depend on: end points, ``v0`` and ``g``."""
+    return (problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
 
 
 class CollocationTranscription(DirectTranscription):
@@ -119,6 +124,7 @@ class CollocationTranscription(DirectTranscription):
     def __init__(self, form: Form, grid: Grid) -> None:
         self.form, self.grid = form, grid
         self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._guesses: dict[tuple, np.ndarray] = {}
         n, d = grid.intervals, grid.degree
         self.scheme = scheme = CollocationScheme.make(d, grid.points)
         variables = self.variables = Layout()
@@ -146,33 +152,33 @@ class CollocationTranscription(DirectTranscription):
             grid.tol,
             grid.max_iter,
         )
-        self._resimulate = self._resimulation(
-            nodes, controls, duration, problem_data, mesh, interval_costs
-        )
+        interval = interval_resimulator(form, scheme.tau[1:])
+        self._chained, self._local = interval.mapaccum(n), interval.map(n)
 
-    def _resimulation(self, nodes, controls, duration, problem_data, mesh, interval_costs):
-        """Function ``(w, p, mesh) -> (end state, cost, lowest speed, error per interval)``.
+    def _resimulation(self, problem: Problem, result, mesh) -> tuple:
+        """Re-simulate the solved control: ``(end state, cost, lowest speed, error per interval)``.
 
         The chained re-simulation from ``x0`` gives the end state and the cost; the per-interval
         one, started at each node, gives a local error indicator used to refine the mesh.
         """
         n, d = self.grid.intervals, self.grid.degree
-        interval = interval_resimulator(self.form, self.scheme.tau[1:])
-        coefficients = ca.reshape(controls, d, n)
-        end, pieces, lowest = interval.mapaccum(n)(
-            nodes[:, 0], coefficients, duration, problem_data, mesh
+        blocks = self.variables.unpack(result.w)
+        nodes, duration, p = blocks["nodes"], blocks["duration"], problem.parameters
+        coefficients = blocks["controls"].reshape(n, d).T
+        end, pieces, lowest = (
+            np.array(value) for value in self._chained(nodes[:, 0], coefficients, duration, p, mesh)
         )
-        local_end, local_cost, _ = interval.map(n)(
-            nodes[:, :n], coefficients, duration, problem_data, mesh
+        local_end, local_cost, _ = (
+            np.array(value) for value in self._local(nodes[:, :n], coefficients, duration, p, mesh)
         )
-        indicator = ca.vertcat(
-            ca.fabs(local_end - nodes[:, 1:]), ca.fabs(local_cost - interval_costs)
+        running = np.array(
+            self._mapped_dynamics(blocks["inner"], blocks["controls"], duration, p)[1]
         )
-        return ca.Function(
-            "resimulate",
-            [self.variables.vector, problem_data, mesh],
-            [end[:, -1], ca.sum2(pieces), ca.mmin(lowest), indicator],
+        interval_costs = (self.scheme.weights @ running.reshape(n, d).T) * mesh
+        indicator = np.vstack(
+            [np.abs(local_end - nodes[:, 1:]), np.abs(local_cost - interval_costs)]
         )
+        return end[:, -1], pieces.sum(), lowest.min(), indicator
 
     def tau_points(self, mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scaled positions of the nodes and of the inner points (interval by interval)."""
@@ -186,7 +192,7 @@ class CollocationTranscription(DirectTranscription):
 
         They depend on the end points, ``v0`` and ``g`` only, so a sweep in ``c`` packs them once.
         """
-        key = (problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
+        key = _geometry(problem)
         if key not in self._bounds:
             if len(self._bounds) >= _BOUNDS_CACHE:
                 self._bounds.clear()
@@ -207,8 +213,8 @@ class CollocationTranscription(DirectTranscription):
         return self.variables.pack(sides[0]), self.variables.pack(sides[1])
 
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
-        """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid."""
-        tau_nodes, tau_inner = self.tau_points(mesh)
+        """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid
+        (which depends on the geometry only: packed once per end points and mesh)."""
         if coarse is not None and coarse.warm_start and coarse.warm_start.form == self.form.name:
             scaled = coarse.extras["scaled"]
 
@@ -216,11 +222,18 @@ class CollocationTranscription(DirectTranscription):
                 states = np.vstack([np.interp(tau, scaled["tau"], row) for row in scaled["states"]])
                 controls = np.interp(tau, scaled["tau"], scaled["controls"])[None, :]
                 return states, controls, scaled["duration"]
-        else:
 
-            def sample(tau):
-                return self.form.guess(problem, tau)
+            return self._pack_guess(sample, mesh)
+        key = (_geometry(problem), mesh.tobytes())
+        if key not in self._guesses:
+            if len(self._guesses) >= _BOUNDS_CACHE:
+                self._guesses.clear()
+            self._guesses[key] = self._pack_guess(partial(self.form.guess, problem), mesh)
+        return self._guesses[key]
 
+    def _pack_guess(self, sample, mesh: np.ndarray) -> np.ndarray:
+        """The NLP vector of ``sample(τ) -> (states, controls, duration)`` on ``mesh``."""
+        tau_nodes, tau_inner = self.tau_points(mesh)
         nodes, _, duration = sample(tau_nodes)
         inner, controls, _ = sample(tau_inner)
         blocks = {"nodes": nodes, "inner": inner, "controls": controls, "duration": duration}
@@ -267,13 +280,11 @@ class CollocationTranscription(DirectTranscription):
         The relative final-time error is estimated by the cost mismatch plus the miss of the
         fixed end values, turned into time at the final speed.
         """
-        end, cost, lowest, indicator = (
-            np.array(value) for value in self._resimulate(result.w, problem.parameters, mesh)
-        )
-        estimate = resimulation_error(self.form, problem, result.cost, end.ravel(), cost.item())
+        end, cost, lowest, indicator = self._resimulation(problem, result, mesh)
+        estimate = resimulation_error(self.form, problem, result.cost, end, float(cost))
         return {
             "error_estimate": estimate,
-            "lowest_speed": lowest.item(),
+            "lowest_speed": float(lowest),
             "indicator": np.max(indicator, axis=0),
         }
 

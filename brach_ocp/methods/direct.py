@@ -91,13 +91,23 @@ class DirectTranscription:
     form: Form
 
     def _finish(self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int) -> None:
-        nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
-        self._solvers = {
-            warm: ca.nlpsol(
-                f"{self.form.name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm)
-            )
-            for warm in (False, True)
+        self._nlp = {
+            "x": self.variables.vector,
+            "p": parameters,
+            "f": cost,
+            "g": self.constraints.vector,
         }
+        self._settings = (tol, max_iter)
+        self._solvers: dict[bool, ca.Function] = {}
+
+    def solver(self, warm: bool) -> ca.Function:
+        """The Ipopt solver with cold or warm-start options, built on first use."""
+        if warm not in self._solvers:
+            name = f"{self.form.name}_{'warm' if warm else 'cold'}"
+            self._solvers[warm] = ca.nlpsol(
+                name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
+            )
+        return self._solvers[warm]
 
     def matching_start(self, warm: Solution | None) -> WarmStart | None:
         """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
@@ -128,7 +138,7 @@ class DirectTranscription:
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
-        solver = self._solvers[duals is not None]
+        solver = self.solver(duals is not None)
         start = time.perf_counter()
         try:
             result = solver(**arguments)

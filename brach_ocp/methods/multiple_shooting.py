@@ -155,15 +155,7 @@ class MultipleShootingTranscription(DirectTranscription):
         self.constraints = Layout()
         self.constraints.add_expression("continuity", nodes[:, 1:] - ends)
         self._finish(ca.sum2(running), parameters, grid.tol, grid.max_iter)
-        widths = ca.DM.ones(1, n) / n
-        end, pieces, lowest = interval_resimulator(form, grid.roots).mapaccum(n)(
-            nodes[:, 0], self._knots(controls), duration, parameters, widths
-        )
-        self._resimulate = ca.Function(
-            "resimulate",
-            [self.variables.vector, parameters],
-            [end[:, -1], ca.sum2(pieces), ca.mmin(lowest)],
-        )
+        self._resimulate = interval_resimulator(form, grid.roots).mapaccum(n)
 
     def _knots(self, controls):
         """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""
@@ -234,11 +226,20 @@ class MultipleShootingTranscription(DirectTranscription):
         As for collocation: the cost mismatch of the re-simulated control plus the miss of the
         fixed end values, turned into time at the final speed.
         """
-        end, cost, lowest = (
-            np.array(v).ravel() for v in self._resimulate(result.w, problem.parameters)
+        n = self.grid.intervals
+        blocks = self.variables.unpack(result.w)
+        end, pieces, lowest = (
+            np.array(value)
+            for value in self._resimulate(
+                blocks["nodes"][:, 0],
+                np.array(self._knots(ca.DM(blocks["controls"]))),
+                blocks["duration"],
+                problem.parameters,
+                np.full(n, 1.0 / n),
+            )
         )
-        estimate = resimulation_error(self.form, problem, result.cost, end, float(cost[0]))
-        return estimate, float(lowest[0])
+        estimate = resimulation_error(self.form, problem, result.cost, end[:, -1], pieces.sum())
+        return estimate, float(lowest.min())
 
     def _solution(self, problem: Problem, method: str, result: NlpResult) -> Solution:
         if not result.stats["solver_success"]:

@@ -7,11 +7,13 @@ the re-simulated and the transcribed cost and end state estimates the discretiza
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
 from brach_ocp.methods.direct import lagrange_matrix
-from brach_ocp.model.forms import Form
+from brach_ocp.model.forms import FORMS, Form
 
 #: RK4 sub-steps per collocation interval.
 SUBSTEPS = 8
@@ -21,8 +23,15 @@ def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
     """One interval of width ``h``: ``(X, U, T, p, h) -> (X_end, cost, lowest speed)`` by RK4.
 
     ``U`` holds the control values at the collocation ``roots`` (a column of length ``d``);
-    the control between them is their Lagrange polynomial.
+    the control between them is their Lagrange polynomial. Built once per form and roots.
     """
+    return _interval_resimulator(form.name, form.time_model, tuple(roots))
+
+
+@lru_cache(maxsize=64)
+def _interval_resimulator(form_name: str, model, roots: tuple[float, ...]) -> ca.Function:
+    form = FORMS[form_name](model)
+    roots = np.array(roots)
     dynamics = form.dynamics()
     states = ca.SX.sym("X", form.n_states)
     controls = ca.SX.sym("U", len(roots))

@@ -11,7 +11,7 @@ the model's named parameters, so one built solver serves every problem of the sa
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -206,9 +206,17 @@ class TimeForm(Form):
 
 
 def _cycloid_or_none(problem: Problem):
-    """The frictionless cycloid, or None where its equations have no usable root."""
+    """The frictionless cycloid, or None where its equations have no usable root.
+
+    It depends on the geometry only (not on the drag), so a sweep in ``c`` solves it once.
+    """
+    return _geometry_cycloid(problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
+
+
+@lru_cache(maxsize=256)
+def _geometry_cycloid(x0: float, y0: float, x1: float, y1: float, v0: float, g: float):
     try:
-        return solve_cycloid(problem)
+        return solve_cycloid(Problem(x0=x0, y0=y0, x1=x1, y1=y1, v0=v0, g=g, drag="none"))
     except ValueError:
         return None
 
