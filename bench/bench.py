@@ -1,7 +1,8 @@
 """Benchmarks of brach-ocp: prints a table of measured figures against their targets.
 
-Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirect``, ``spline``,
-``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock on this machine. The
+Run: ``python bench/bench.py [section ...]`` with sections ``peer``, ``scaling``, ``direct``,
+``indirect``, ``spline``, ``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock
+on this machine unless a section says CPU time. The
 "bar" column is the target the README's "Benchmarks" table gives for each figure.
 """
 
@@ -24,6 +25,9 @@ from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
 
 REPEATS = 50
+BENCH = Path(__file__).resolve().parent
+sys.path.insert(0, str(BENCH))
+from plain_script import PlainScript  # noqa: E402  (the peer script next to this one)
 
 
 def timed(function: Callable[[], object]) -> float:
@@ -46,6 +50,112 @@ SOLVE_MODES = (
     ("one NLP on the 20-interval grid, accuracy=0", {"intervals": 20, "accuracy": 0.0}),
     ("default: levels 10 and 20, accuracy 1e-8", {}),
 )
+
+
+def cpu_ms(function: Callable[[], object]) -> float:
+    """CPU time of one call in ms (both cores of a multi-threaded call add up)."""
+    start = time.process_time()
+    function()
+    return (time.process_time() - start) * 1e3
+
+
+#: One fresh process: import, then time the first call (``{call}``) in CPU ms.
+FIRST_CALL = """
+import sys, time
+sys.path.insert(0, {bench!r})
+import brach_ocp as bo
+from plain_script import PlainScript
+problem = bo.Problem.paper(drag="constant", c=2.0)
+start = time.process_time()
+{call}
+print((time.process_time() - start) * 1e3)
+"""
+
+
+def first_call_ms(call: str, repeats: int = 5) -> float:
+    """Median CPU time of ``call`` as the first solve in a new process."""
+    code = FIRST_CALL.format(bench=str(BENCH), call=call)
+    times = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", code], capture_output=True, text=True, check=True
+            ).stdout.split()[-1]
+        )
+        for _ in range(repeats)
+    ]
+    return statistics.median(times)
+
+
+def ratio_row(name: str, ours: float, plain: float) -> None:
+    """A line with both CPU times and their ratio against the bar of 0.5."""
+    print(f"{name:<58} {ours:>9.1f} ms {plain:>9.1f} ms   ratio {ours / plain:5.2f} (<= 0.5)")
+
+
+def bench_peer() -> None:
+    """Per call against the plain Opti script (bench/plain_script.py), CPU ms, median.
+
+    Paper data, constant drag; ours at the default accuracy (verified, error estimate at most
+    1e-8), the plain script with no verification on the same number of final intervals.
+    """
+    print(f"{'call':<58} {'brach-ocp':>12} {'plain':>12}")
+    ratio_row(
+        "first solve in a process (build + solve), default",
+        first_call_ms("bo.solve(problem)"),
+        first_call_ms("PlainScript('constant', 20).solve(2.0)"),
+    )
+    ratio_row(
+        "first solve in a process, 40 intervals",
+        first_call_ms("bo.solve(problem, intervals=40)"),
+        first_call_ms("PlainScript('constant', 40).solve(2.0)"),
+    )
+    problems = [bo.Problem.paper(drag="constant", c=c) for c in np.linspace(1.0, 3.0, 11)]
+    script = PlainScript("constant", 20)
+    bo.solve(problems[0])
+    script.solve(problems[0].c)
+    new = [cpu_ms(partial(bo.solve, p)) for p in problems[1:]]
+    plain_new = [cpu_ms(partial(script.solve, p.c)) for p in problems[1:]]
+    ratio_row(
+        "new problem, no initial guess, solver built",
+        statistics.median(new),
+        statistics.median(plain_new),
+    )
+    for label, options in (("default", {}), ("accuracy=0", {"accuracy": 0.0})):
+        previous, warm = bo.solve(problems[0], **options), []
+        for p in problems[1:]:
+            start = time.process_time()
+            previous = bo.solve(p, initial_guess=previous, **options)
+            warm.append((time.process_time() - start) * 1e3)
+        script.solve(problems[0].c)
+        plain_warm = []
+        for p in problems[1:]:
+            previous_plain = script.solution
+            plain_warm.append(cpu_ms(partial(script.solve, p.c, previous_plain)))
+        ratio_row(
+            f"warm re-solve from the previous c, {label}",
+            statistics.median(warm),
+            statistics.median(plain_warm),
+        )
+
+
+SCALING_INTERVALS = (20, 40, 80, 160, 320, 640)
+
+
+def bench_scaling() -> None:
+    """Solve time against the number of intervals (one level, ``accuracy=0``): fitted exponent."""
+    problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    first, solve = [], []
+    for n in SCALING_INTERVALS:
+        first.append(cpu_ms(partial(bo.solve, problem, intervals=n, accuracy=0.0)))
+        solve.append(
+            statistics.median(
+                cpu_ms(partial(bo.solve, problem.with_(c=c), intervals=n, accuracy=0.0))
+                for c in (4e-5, 6e-5, 7e-5)
+            )
+        )
+        print(f"{n:>5} intervals: build + solve {first[-1]:8.1f} ms, solve {solve[-1]:8.1f} ms")
+    for label, times in (("build + solve", first), ("solve, no guess", solve)):
+        exponent = np.polyfit(np.log(SCALING_INTERVALS), np.log(times), 1)[0]
+        row(f"fitted exponent of {label} time in N (20-640)", exponent, "", "<= 1")
 
 
 def bench_direct() -> None:
@@ -174,10 +284,23 @@ def second_opinion(problem: bo.Problem, solution: bo.Solution) -> bo.Solution:
     )
 
 
+def single_level_holds(problem: bo.Problem, solution: bo.Solution) -> bool:
+    """Whether a single-level answer is within its error estimate of an 8 times finer grid."""
+    reference = bo.solve(
+        problem,
+        "collocation",
+        form=solution.stats["form"],
+        intervals=8 * solution.stats["intervals"],
+        accuracy=0.0,
+    )
+    error = abs(solution.final_time / reference.final_time - 1)
+    return reference.success and error <= solution.stats["error_estimate"]
+
+
 def bench_robust() -> None:
     """A fixed random sample of the problem space (brach_ocp.model.space), every result checked."""
     rng = np.random.default_rng(20261213)
-    solved = infeasible = failed = wrong = unconfirmed = 0
+    solved = infeasible = failed = wrong = unconfirmed = single = understated = 0
     times = []
     for _ in range(ROBUST_SAMPLE):
         problem = random_problem(rng)
@@ -190,6 +313,9 @@ def bench_robust() -> None:
             failed += 1
         else:
             solved += 1
+            if len(solution.stats["attempts"]) == 1:
+                single += 1
+                understated += not single_level_holds(problem, solution)
             second = second_opinion(problem, solution)
             if not second.success:
                 unconfirmed += 1
@@ -200,11 +326,17 @@ def bench_robust() -> None:
     row("random problems: other clear failures", failed / ROBUST_SAMPLE, "fraction", "")
     row("random problems: wrong successes (vs second method)", wrong, "count", "== 0")
     row("random problems: successes no second method confirmed", unconfirmed, "count", "")
+    row(
+        "random problems: accepted on one collocation level", single / ROBUST_SAMPLE, "fraction", ""
+    )
+    row("  of which the error exceeds its estimate (vs 8x finer)", understated, "count", "== 0")
     row("random problems: median solve time", statistics.median(times) * 1e3, "ms", "")
     row("random problems: 95th percentile solve time", np.percentile(times, 95) * 1e3, "ms", "")
 
 
 SECTIONS = {
+    "peer": bench_peer,
+    "scaling": bench_scaling,
     "direct": bench_direct,
     "indirect": bench_indirect,
     "spline": bench_spline,

@@ -169,7 +169,7 @@ def test_fitting_unit(values, unit, expected):
     assert np.max(np.abs(values)) * factor < 1000.0
 
 
-@pytest.mark.parametrize(("kind", "unit"), [("direct_vs_indirect", "µm"), ("multiplier", "10⁻")])
+@pytest.mark.parametrize(("kind", "unit"), [("direct_vs_indirect", "mm"), ("multiplier", "10⁻")])
 def test_difference_panels_use_a_unit_that_fits(drag_study, kind, unit):
     figure, _ = drawn(drag_study, (kind, "constant"))
     top, bottom = figure.axes

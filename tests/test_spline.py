@@ -25,6 +25,7 @@ PATH_TOL = 5e-3  # m, m/s, s: height, speed and time along the path against the 
 CUBIC_TOL = 1e-12  # not-a-knot reproduces a cubic: values and slopes, absolute
 BELOW_COLLOCATION = 1e-12  # relative slack of "spline time > collocation time"
 FINEST_RTOL = 1e-9  # n = 40 against collocation, relative
+REFERENCE_ACCURACY = 1e-12  # the collocation reference, two levels: finer than the spline
 WARM_ITERATIONS = 3  # a primal-dual warm start from the same solver
 SAME_TIME_RTOL = 1e-10  # two starts of one NLP reach the same optimum
 ACCURACY = bo.methods.spline.SplineOptions().accuracy  # the default accuracy control
@@ -78,7 +79,7 @@ def test_cosine_abscissas_also_match_cycloid():
 @pytest.mark.parametrize(("law", "c"), CONVERGENCE_CASES)
 def test_time_decreases_towards_collocation(law, c):
     problem = paper_problem(law, c)
-    reference = bo.solve(problem, "collocation")
+    reference = bo.solve(problem, "collocation", accuracy=REFERENCE_ACCURACY)
     assert reference.success, reference.message
     times = []
     for n in N_SEQUENCE:

@@ -436,7 +436,7 @@ class Collocation:
                 )
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
-        return refinement_ladder(problem, options, attempt)
+        return refinement_ladder(problem, options, attempt, single_level=True)
 
 
 #: Share of the new intervals spread uniformly whatever the error indicator says.

@@ -281,10 +281,25 @@ VERIFICATION_TOL = 1e-6
 #: Successive failed levels after which the ladder gives up on a form.
 FAILURES_TO_DROP_A_FORM = 2
 
+#: A single collocation level is accepted when ``SINGLE_LEVEL_SAFETY`` times its re-simulation
+#: estimate plus ``SINGLE_LEVEL_FLOOR`` meets the accuracy; that sum is its error estimate.
+#: Calibrated on 404 random problems (``bench/bench.py robust`` re-checks it): the true
+#: relative error of the 10-interval level never exceeded 20 times an estimate of at most 1e-10
+#: and stayed below 3e-11 where the estimate was at round-off (docs/model.md §13).
+SINGLE_LEVEL_SAFETY = 100.0
+SINGLE_LEVEL_FLOOR = 1e-10
+
 Attempt = Callable[[str, int, "Solution | None"], "Solution"]
 
 
-def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solution:
+def single_level_estimate(solution: Solution) -> float:
+    """The error bound of a level without a coarser one, from its re-simulation estimate."""
+    return SINGLE_LEVEL_SAFETY * solution.stats["resimulation_estimate"] + SINGLE_LEVEL_FLOOR
+
+
+def refinement_ladder(
+    problem: Problem, options: Any, attempt: Attempt, single_level: bool = False
+) -> Solution:
     """Refine until two successive levels agree to ``options.accuracy``.
 
     ``attempt(form, intervals, coarse)`` solves one level (``coarse``: the previous level of
@@ -294,7 +309,9 @@ def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solut
     re-simulation meets ``accuracy`` ends the level; a form that fails on two successive levels
     is dropped (a coarse grid may fail where a finer one succeeds). Every attempt
     is recorded in ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate
-    solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success.
+    solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success. With
+    ``single_level`` (a transcription whose re-simulation sees its discretization error), the
+    first level is accepted alone when :func:`single_level_estimate` meets ``accuracy``.
 
     Parameters
     ----------
@@ -304,6 +321,8 @@ def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solut
         Supplies ``form``, ``intervals``, ``max_intervals`` and ``accuracy``.
     attempt : callable
         ``attempt(form, intervals, coarse) -> Solution`` for one level.
+    single_level : bool
+        Whether a level may be accepted on its re-simulation estimate alone.
 
     Returns
     -------
@@ -327,6 +346,11 @@ def refinement_ladder(problem: Problem, options: Any, attempt: Attempt) -> Solut
                 continue
             failures[form] = 0
             coarser[form] = solution
+            if single_level and "coarser" not in solution.extras:
+                bound = single_level_estimate(solution)
+                if options.accuracy and bound <= options.accuracy:
+                    solution.stats["error_estimate"] = bound
+                    return _with_attempts(solution, attempts)
             estimate = solution.stats["error_estimate"]
             if not options.accuracy or (
                 "coarser" in solution.extras and estimate <= options.accuracy

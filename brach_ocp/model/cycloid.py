@@ -166,23 +166,22 @@ def _end_angle_grid(drop0, drop1):
 
 
 def _roots(drop0, drop1, after_trough: bool, length):
-    """All end angles ``φ1`` where the arc (start before or after the trough) spans ``length``."""
+    """All end angles ``φ1`` where the arc (start before or after the trough) spans ``length``.
+
+    Every sign change on the scan grid is bisected to round-off, all brackets at once.
+    """
     grid = _end_angle_grid(drop0, drop1)
     error = _span_error(grid, drop0, drop1, after_trough, length)
     roots = [float(phi) for phi in grid[error == 0]]
-    for k in np.flatnonzero(np.sign(error[:-1]) * np.sign(error[1:]) < 0):
-        low, high = grid[k], grid[k + 1]
-        low_sign = np.sign(error[k])
-        for _ in range(_BISECTIONS):
-            mid = 0.5 * (low + high)
-            if np.sign(_span_error(mid, drop0, drop1, after_trough, length)) == low_sign:
-                low = mid
-            else:
-                high = mid
-            if high - low <= 2 * np.finfo(float).eps * high:
-                break
-        roots.append(0.5 * (low + high))
-    return roots
+    changes = np.flatnonzero(np.sign(error[:-1]) * np.sign(error[1:]) < 0)
+    low, high, low_sign = grid[changes], grid[changes + 1], np.sign(error[changes])
+    for _ in range(_BISECTIONS):
+        if np.all(high - low <= 2 * np.finfo(float).eps * high):
+            break
+        mid = 0.5 * (low + high)
+        left = np.sign(_span_error(mid, drop0, drop1, after_trough, length)) == low_sign
+        low, high = np.where(left, mid, low), np.where(left, high, mid)
+    return roots + [float(root) for root in 0.5 * (low + high)]
 
 
 def solve_cycloid(problem: Problem) -> Cycloid:
