@@ -1,8 +1,8 @@
 """Benchmarks of brach-ocp: prints a table of measured figures against their targets.
 
-Run: ``python bench/bench.py [section ...]`` with sections ``peer``, ``scaling``, ``direct``,
-``indirect``, ``spline``, ``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock
-on this machine unless a section says CPU time. The
+Run: ``python bench/bench.py [section ...]`` with sections ``peer``, ``peers``, ``scaling``,
+``direct``, ``indirect``, ``spline``, ``cli``, ``sweep``, ``robust`` (default: all). Timings are
+wall-clock on this machine unless a section says CPU time. The
 "bar" column is the target the README's "Benchmarks" table gives for each figure.
 """
 
@@ -135,6 +135,11 @@ def bench_peer() -> None:
             statistics.median(warm),
             statistics.median(plain_warm),
         )
+
+
+def bench_peers() -> None:
+    """rockit and dymos on the classic problem (bench/peers.py; skipped where not installed)."""
+    subprocess.run([sys.executable, "-W", "ignore", str(BENCH / "peers.py")], check=True)
 
 
 SCALING_INTERVALS = (20, 40, 80, 160, 320, 640)
@@ -336,6 +341,7 @@ def bench_robust() -> None:
 
 SECTIONS = {
     "peer": bench_peer,
+    "peers": bench_peers,
     "scaling": bench_scaling,
     "direct": bench_direct,
     "indirect": bench_indirect,
