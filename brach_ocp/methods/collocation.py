@@ -9,7 +9,7 @@ The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` o
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache, partial
 from typing import Literal
 
@@ -155,19 +155,30 @@ class CollocationTranscription(DirectTranscription):
         interval = interval_resimulator(form, scheme.tau[1:])
         self._chained, self._local = interval.mapaccum(n), interval.map(n)
 
-    def _resimulation(self, problem: Problem, result, mesh) -> tuple:
-        """Re-simulate the solved control: ``(end state, cost, lowest speed, error per interval)``.
-
-        The chained re-simulation from ``x0`` gives the end state and the cost; the per-interval
-        one, started at each node, gives a local error indicator used to refine the mesh.
-        """
+    def _resimulation(self, problem: Problem, w: np.ndarray, mesh) -> tuple:
+        """Re-simulate the solved control from ``x0``: ``(end state, cost, lowest speed)``."""
         n, d = self.grid.intervals, self.grid.degree
-        blocks = self.variables.unpack(result.w)
-        nodes, duration, p = blocks["nodes"], blocks["duration"], problem.parameters
+        blocks = self.variables.unpack(w)
         coefficients = blocks["controls"].reshape(n, d).T
         end, pieces, lowest = (
-            np.array(value) for value in self._chained(nodes[:, 0], coefficients, duration, p, mesh)
+            np.array(value)
+            for value in self._chained(
+                blocks["nodes"][:, 0], coefficients, blocks["duration"], problem.parameters, mesh
+            )
         )
+        return end[:, -1], pieces.sum(), lowest.min()
+
+    def error_indicator(self, solution: Solution) -> np.ndarray:
+        """Local error per interval of a solution of this transcription, to refine the mesh.
+
+        Each interval is re-simulated from its own start node; the indicator is the largest
+        miss of the end node and of the interval's cost share.
+        """
+        n, d = self.grid.intervals, self.grid.degree
+        mesh, p = solution.warm_start.mesh, solution.problem.parameters
+        blocks = self.variables.unpack(solution.warm_start.w)
+        nodes, duration = blocks["nodes"], blocks["duration"]
+        coefficients = blocks["controls"].reshape(n, d).T
         local_end, local_cost, _ = (
             np.array(value) for value in self._local(nodes[:, :n], coefficients, duration, p, mesh)
         )
@@ -175,10 +186,8 @@ class CollocationTranscription(DirectTranscription):
             self._mapped_dynamics(blocks["inner"], blocks["controls"], duration, p)[1]
         )
         interval_costs = (self.scheme.weights @ running.reshape(n, d).T) * mesh
-        indicator = np.vstack(
-            [np.abs(local_end - nodes[:, 1:]), np.abs(local_cost - interval_costs)]
-        )
-        return end[:, -1], pieces.sum(), lowest.min(), indicator
+        misses = np.vstack([np.abs(local_end - nodes[:, 1:]), np.abs(local_cost - interval_costs)])
+        return np.max(misses, axis=0)
 
     def tau_points(self, mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scaled positions of the nodes and of the inner points (interval by interval)."""
@@ -275,18 +284,14 @@ class CollocationTranscription(DirectTranscription):
         return ("collocation", self.form.name, self.form.time_model, self.grid)
 
     def verify(self, problem: Problem, result, mesh) -> dict:
-        """Re-simulate the solved control: error estimate, lowest speed, error per interval.
+        """Re-simulate the solved control: error estimate and lowest speed.
 
         The relative final-time error is estimated by the cost mismatch plus the miss of the
         fixed end values, turned into time at the final speed.
         """
-        end, cost, lowest, indicator = self._resimulation(problem, result, mesh)
+        end, cost, lowest = self._resimulation(problem, result.w, mesh)
         estimate = resimulation_error(self.form, problem, result.cost, end, float(cost))
-        return {
-            "error_estimate": estimate,
-            "lowest_speed": float(lowest),
-            "indicator": np.max(indicator, axis=0),
-        }
+        return {"error_estimate": estimate, "lowest_speed": float(lowest)}
 
     def _solution(self, problem: Problem, method: str, result, mesh) -> Solution:
         if not result.stats["solver_success"]:
@@ -320,7 +325,6 @@ class CollocationTranscription(DirectTranscription):
                 self.key, result.w, result.lam_w, result.lam_g, self.form.name, mesh
             ),
             extras={
-                "error_indicator": check["indicator"],
                 "scaled": {
                     "tau": tau,
                     "states": states,
@@ -343,6 +347,12 @@ class CollocationTranscription(DirectTranscription):
         order.append(n)
         return np.array(order)
 
+    @cached_property
+    def _control_ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows that extrapolate an interval's control polynomial to its start and its end."""
+        roots = self.scheme.tau[1:]
+        return lagrange_matrix(roots, np.array([0.0])), lagrange_matrix(roots, np.array([1.0]))
+
     def _sorted_points(self, blocks, mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``τ``, scaled states and controls on nodes and inner points, in order along ``τ``.
 
@@ -350,10 +360,8 @@ class CollocationTranscription(DirectTranscription):
         last one to ``τ = 1``).
         """
         n, d = self.grid.intervals, self.grid.degree
-        roots = self.scheme.tau[1:]
         controls = blocks["controls"].reshape(n, d)
-        to_start = lagrange_matrix(roots, np.array([0.0]))
-        to_end = lagrange_matrix(roots, np.array([1.0]))
+        to_start, to_end = self._control_ends
         node_controls = np.concatenate([controls @ to_start.T, controls[-1:] @ to_end.T]).ravel()
         tau = np.concatenate(self.tau_points(mesh))
         states = np.hstack([blocks["nodes"], blocks["inner"]])
@@ -428,9 +436,12 @@ class Collocation:
             if warm is not None:  # a sweep keeps the mesh of its neighbour: a true warm start
                 mesh = warm.mesh
             elif coarse is not None:
+                coarse_grid = replace(grid, intervals=len(coarse.warm_start.mesh))
                 mesh = refined_mesh(
                     coarse.warm_start.mesh,
-                    coarse.extras["error_indicator"],
+                    collocation_transcription(problem.time_model, coarse_grid).error_indicator(
+                        coarse
+                    ),
                     intervals,
                     options.degree + 1,
                 )
