@@ -13,6 +13,7 @@ import importlib
 import importlib.util
 import io
 import math
+import tempfile
 import time
 
 X0, Y0, X1, Y1, G = 0.0, 10.0, 10.0, 5.0, 9.80665
@@ -129,7 +130,11 @@ def main() -> None:
         for module in modules:
             importlib.import_module(module)  # imports are not part of the solve
         start = time.process_time()
-        with contextlib.redirect_stdout(io.StringIO()):
+        with (
+            tempfile.TemporaryDirectory() as scratch,  # dymos writes reports where it runs
+            contextlib.chdir(scratch),
+            contextlib.redirect_stdout(io.StringIO()),
+        ):
             final_time = solve()
         cpu = (time.process_time() - start) * 1e3
         error = abs(final_time / reference - 1)
