@@ -14,9 +14,10 @@ Every method and form is derived from an :class:`OptimalControlModel`:
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, reduce
 from typing import Any
 
 import casadi as ca
@@ -74,6 +75,89 @@ class NamedLayout:
     def unit(self, name: str) -> str:
         """Unit of ``name``."""
         return self.quantities[self.index(name)].unit
+
+
+def _combined(first: dict, second: dict, sign: int) -> dict:
+    """Powers of ``Π first · (Π second)^sign`` as ``{hash: (factor, exponent)}``, zeros dropped."""
+    merged = dict(first)
+    for key, (node, power) in second.items():
+        total = merged.get(key, (node, 0))[1] + sign * power
+        if total:
+            merged[key] = (node, total)
+        else:
+            merged.pop(key, None)
+    return merged
+
+
+def _power_product(expression) -> tuple[float, dict]:
+    """``expression = k Π fᵢ^nᵢ``: the number ``k`` and ``{hash: (fᵢ, nᵢ)}``.
+
+    Products, quotients, reciprocals, negations and squares are opened; any other node (a
+    symbol, a sum, a square root, ...) is one factor ``fᵢ``, identified as a node of the graph.
+    """
+    if expression.is_constant():
+        return float(expression), {}
+    op = expression.op()
+    if op in (ca.OP_MUL, ca.OP_DIV):
+        (k0, f0), (k1, f1) = _power_product(expression.dep(0)), _power_product(expression.dep(1))
+        if op == ca.OP_MUL:
+            return k0 * k1, _combined(f0, f1, 1)
+        return k0 / k1, _combined(f0, f1, -1)
+    if op in (ca.OP_INV, ca.OP_NEG, ca.OP_SQ):
+        k, factors = _power_product(expression.dep(0))
+        if op == ca.OP_INV:
+            return 1 / k, _combined({}, factors, -1)
+        if op == ca.OP_NEG:
+            return -k, factors
+        return k * k, _combined(factors, factors, 1)
+    return 1.0, {expression.element_hash(): (expression, 1)}
+
+
+def _power_expression(k: float, factors: dict):
+    """The expression ``k Π fᵢ^nᵢ`` of :func:`_power_product`, one division at most."""
+    up = [node if n == 1 else node**n for node, n in factors.values() if n > 0]
+    down = [node if n == -1 else node ** (-n) for node, n in factors.values() if n < 0]
+    value = ca.SX(abs(k))
+    if up:
+        value = reduce(operator.mul, up) if abs(k) == 1 else reduce(operator.mul, up, value)
+    if down:
+        value = value / reduce(operator.mul, down)
+    return -value if k < 0 else value
+
+
+def _terms(expression, sign: int = 1) -> list[tuple[int, Any]]:
+    """``expression = Σ sign_j term_j`` over its sums, differences and negations."""
+    op = expression.op()
+    if op in (ca.OP_ADD, ca.OP_SUB):
+        second = sign if op == ca.OP_ADD else -sign
+        return _terms(expression.dep(0), sign) + _terms(expression.dep(1), second)
+    if op == ca.OP_NEG:
+        return _terms(expression.dep(0), -sign)
+    return [(sign, expression)]
+
+
+def cancelled_quotient(numerator, denominator):
+    """``numerator / denominator`` with the factors they share cancelled (docs/model.md §3).
+
+    Both are scalar SX. The denominator is read as a product of powers; every term of the
+    numerator that shares a factor with it is divided on its own, so that the factor cancels
+    (``(v sin θ) / (v cos θ)`` with ``cos θ = 1/s``, ``sin θ = u/s`` is ``u``), and the other
+    terms keep one common division. The value is the quotient's up to round-off; the
+    expression, and every derivative taken of it, is shorter.
+    """
+    k_den, den = _power_product(ca.SX(denominator))
+    shared, rest = [], []
+    for sign, term in _terms(ca.SX(numerator)):
+        k, factors = _power_product(term)
+        cancels = any(key in den and n * den[key][1] > 0 for key, (_, n) in factors.items())
+        if cancels:
+            shared.append(_power_expression(sign * k / k_den, _combined(factors, den, -1)))
+        else:
+            rest.append(term if sign > 0 else -term)
+    if rest:
+        k, factors = _power_product(reduce(operator.add, rest))
+        shared.append(_power_expression(k / k_den, _combined(factors, den, -1)))
+    return reduce(operator.add, shared)
 
 
 #: ``rates(s, states, controls, parameters) -> {state: rate}``, each argument a dict of symbols.
@@ -188,6 +272,10 @@ class OptimalControlModel:
 
         ``dz/dx = f_z / f_x`` and ``L_x = L / f_x`` hold where ``f_x = dx/ds > 0``; the old
         independent variable drops out of autonomous models (it is the cost for minimum time).
+        The factors that ``f_x`` shares with a rate or the cost cancel in the quotient
+        (:func:`cancelled_quotient`), so that the rates in ``x`` are as short as written by hand
+        (for the glide ``y' = u`` and ``dt/dx = s/v``, docs/model.md §3) and so are their
+        derivatives.
 
         Parameters
         ----------
@@ -230,17 +318,17 @@ class OptimalControlModel:
             return values
 
         def rates_and_speed(x, z: dict, u: dict, p: dict):
-            full = {**z, state: x}
-            rates = original.rates(0, full, old_controls(u), p)
-            return rates, rates[state], original.cost(0, full, old_controls(u), p)
+            full, controls = {**z, state: x}, old_controls(u)
+            rates = original.rates(0, full, controls, p)
+            return rates, rates[state], original.cost(0, full, controls, p)
 
         def rates(x, z, u, p):
             full, speed, _ = rates_and_speed(x, z, u, p)
-            return {name: full[name] / speed for name in z}
+            return {name: cancelled_quotient(full[name], speed) for name in z}
 
         def cost(x, z, u, p):
             _, speed, running = rates_and_speed(x, z, u, p)
-            return running / speed
+            return cancelled_quotient(running, speed)
 
         return OptimalControlModel(
             name=f"{self.name}_in_{state}",
