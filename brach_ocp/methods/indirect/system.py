@@ -18,6 +18,7 @@ from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.pontryagin.shooting import casadi_message as _casadi_error
 from brach_ocp.methods.pontryagin.system import CVODES_OPTIONS, ShootingSettings
 from brach_ocp.model.dynamics import euler_lagrange
+from brach_ocp.model.glide import graph_model
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
 
@@ -84,7 +85,8 @@ class ShootingSystem:
     """Integrator, residual and Newton rootfinder of (24)-(25) for one law and structure.
 
     The unknowns ``w`` are the blocks ``start = (y'(x0), Λ(x0))`` and ``nodes`` (the scaled
-    states at the inner nodes, ``4 × (segments - 1)``).
+    states at the inner nodes, ``4 × (segments - 1)``). ``integral_names`` names the first
+    integrals of the graph form (``"H"``, ``"lambda_y"``; docs/model.md §5).
     """
 
     def __init__(self, model: OptimalControlModel, settings: ShootingSettings) -> None:
@@ -95,7 +97,8 @@ class ShootingSystem:
         states, p = ca.SX.sym("Z", 4), model.parameters.symbol("p")
         rate, time_rate = rhs(states, p)
         self.dae = {"x": states, "p": p, "ode": rate / n, "quad": time_rate / n}
-        self.step = self._integrator("shooting_step", 1.0)
+        self.step = self._integrator("shooting_step", 1.0, quadrature=False)
+        self.integral_names = graph_model(model).first_integrals()
         self.unknowns = Layout()
         self._blocks = {
             "start": self.unknowns.add_expression("start", ca.MX.sym("start", 2)),
@@ -134,10 +137,17 @@ class ShootingSystem:
         v0 = self.model.parameters.split(p)["v0"]
         return ca.horzcat(ca.vertcat(0, start[0], v0 / speed, start[1]), nodes)
 
-    def _integrator(self, name: str, grid) -> ca.Function:
+    def _integrator(self, name: str, grid, quadrature: bool = True) -> ca.Function:
+        """CVODES over ``ξ`` on ``grid``; with ``quadrature`` it also integrates the time (1).
+
+        The quadrature is left out of the Newton steps: no residual needs the time, and its
+        forward sensitivities would cost a third of each Jacobian; the states and the step
+        sizes do not depend on it (it is not in the error test).
+        """
         tol = self.settings.integrator_tol
         options = {**_CVODES_OPTIONS, "abstol": tol, "reltol": tol}
-        return ca.integrator(name, "cvodes", self.dae, 0.0, grid, options)
+        dae = self.dae if quadrature else {k: v for k, v in self.dae.items() if k != "quad"}
+        return ca.integrator(name, "cvodes", dae, 0.0, grid, options)
 
     @property
     def segments(self) -> int:

@@ -17,7 +17,6 @@ from brach_ocp.methods.indirect.system import (
     problem_scales,
 )
 from brach_ocp.model.dynamics import first_integrals
-from brach_ocp.model.glide import graph_model
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 
@@ -50,7 +49,7 @@ def build_solution(
     xi = np.concatenate([((k + np.linspace(0, 1, points)) / n)[keep[k]] for k in range(n)])
     z = scaled * problem_scales(problem)[:, None] + np.array([problem.y0, 0, 0, 0])[:, None]
     time_scale = problem.length / problem.speed_scale
-    drift, integrals = first_integral_drift(problem, z)
+    drift, integrals = first_integral_drift(problem, z, system.integral_names)
     status, message = _verify(attempt, residual, z, options, drift)
     return Solution(
         problem=problem,
@@ -84,17 +83,20 @@ def _trajectory_residual(problem, system, w, states) -> np.ndarray:
     return np.concatenate([(ends[:, :-1] - blocks["nodes"]).ravel(order="F"), terminal])
 
 
-def first_integral_drift(problem: Problem, z: np.ndarray) -> tuple[dict, dict]:
+def first_integral_drift(
+    problem: Problem, z: np.ndarray, has: tuple[str, ...]
+) -> tuple[dict, dict]:
     """Max deviation of ``C`` and ``H`` from their values at ``x0``, relative to ``max |·|``.
 
-    Returns the drifts and the values at ``x0``. A first integral that is nearly zero is
-    measured against ``_INTEGRAL_FLOOR / V`` instead (both have the units of ``1 / v``).
+    ``has`` names the first integrals of the graph form
+    (:meth:`~brach_ocp.model.ocp.OptimalControlModel.first_integrals`): ``C`` counts only where
+    ``y`` is cyclic. Returns the drifts and the values at ``x0``. A first integral that is
+    nearly zero is measured against ``_INTEGRAL_FLOOR / V`` instead (both have the units of
+    ``1 / v``).
     """
-    model = problem.time_model
-    values = np.array(first_integrals(model).map(z.shape[1])(z, problem.parameters))
+    values = np.array(first_integrals(problem.time_model)(z, problem.parameters))  # column-wise
     floor = _INTEGRAL_FLOOR / problem.speed_scale
     drift, integrals = {}, {}
-    has = graph_model(model).first_integrals()
     for row, name in enumerate(("C", "H")):
         if {"C": "lambda_y", "H": "H"}[name] not in has:  # C needs y cyclic (docs/model.md §5)
             continue
