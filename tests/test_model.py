@@ -16,6 +16,7 @@ from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.dynamics import euler_lagrange, first_integrals
 from brach_ocp.model.feasibility import energy_precheck
 from brach_ocp.model.glide import glide_graph_model
+from brach_ocp.model.ocp import cancelled_quotient
 
 ROUND_OFF = 1e-12  # relative agreement of two evaluations of the same formula
 CYCLOID_TIME_TOL = 1e-13  # closed form against docs/model.md's 16 digits
@@ -47,6 +48,32 @@ def test_euler_lagrange_by_ad_matches_system_24(law, c):
         problem = paper_problem(law, c)
         derived = np.array(euler_lagrange(problem.time_model)(z, problem.parameters)[0]).ravel()
         np.testing.assert_allclose(derived, system_24_by_hand(z, r, dr), rtol=ROUND_OFF)
+
+
+#: SX operations of system (24) as the code derived it by hand from F* (20) before the model
+#: became one object (commit 51724ae): the system derived from the Hamiltonian is not longer.
+HAND_DERIVED_OPERATIONS = {"constant": 90, "linear": 100, "quadratic": 106}
+
+
+@pytest.mark.parametrize("law", sorted(HAND_DERIVED_OPERATIONS))
+def test_derived_system_24_is_as_short_as_by_hand(law):
+    model = glide_graph_model(bo.DRAG_LAWS[law])
+    rate, slope = model.symbols["f"], model.symbols["u"]
+    assert ca.is_equal(rate[0], slope[0])  # y' = (v sin θ) / (v cos θ) cancels to u
+    system = euler_lagrange(paper_problem(law, 1.0).time_model)
+    assert system.n_instructions() <= HAND_DERIVED_OPERATIONS[law]
+
+
+def test_cancelled_quotient_equals_the_quotient():
+    a, b, c = ca.SX.sym("a"), ca.SX.sym("b"), ca.SX.sym("c")
+    numerator = a * b / c - 3 * (-b) ** 2 + ca.sin(a) - 1 / (c * b)
+    denominator = -2 * b / (c * c)
+    cancelled = cancelled_quotient(numerator, denominator)
+    function = ca.Function("q", [a, b, c], [cancelled, numerator / denominator])
+    for point in np.random.default_rng(3).uniform(0.5, 2.0, size=(20, 3)):
+        value, reference = (float(out) for out in function(*point))
+        assert value == pytest.approx(reference, rel=ROUND_OFF)
+    assert ca.is_equal(cancelled_quotient(a * (b / c), a / c), b)
 
 
 def test_derivative_of_user_law_is_automatic():

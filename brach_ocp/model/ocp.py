@@ -92,25 +92,30 @@ def _combined(first: dict, second: dict, sign: int) -> dict:
 def _power_product(expression) -> tuple[float, dict]:
     """``expression = k Π fᵢ^nᵢ``: the number ``k`` and ``{hash: (fᵢ, nᵢ)}``.
 
-    Products, quotients, reciprocals, negations and squares are opened; any other node (a
-    symbol, a sum, a square root, ...) is one factor ``fᵢ``, identified as a node of the graph.
+    Products, quotients, reciprocals, negations and squares are opened (without recursion, so
+    that long products do not reach Python's recursion limit); any other node (a symbol, a sum,
+    a square root, ...) is one factor ``fᵢ``, identified as a node of the expression graph.
     """
-    if expression.is_constant():
-        return float(expression), {}
-    op = expression.op()
-    if op in (ca.OP_MUL, ca.OP_DIV):
-        (k0, f0), (k1, f1) = _power_product(expression.dep(0)), _power_product(expression.dep(1))
-        if op == ca.OP_MUL:
-            return k0 * k1, _combined(f0, f1, 1)
-        return k0 / k1, _combined(f0, f1, -1)
-    if op in (ca.OP_INV, ca.OP_NEG, ca.OP_SQ):
-        k, factors = _power_product(expression.dep(0))
-        if op == ca.OP_INV:
-            return 1 / k, _combined({}, factors, -1)
-        if op == ca.OP_NEG:
-            return -k, factors
-        return k * k, _combined(factors, factors, 1)
-    return 1.0, {expression.element_hash(): (expression, 1)}
+    k, factors, pending = 1.0, {}, [(expression, 1)]
+    while pending:
+        node, power = pending.pop()
+        if node.is_constant():
+            k *= float(node) ** power
+            continue
+        op = node.op()
+        if op in (ca.OP_MUL, ca.OP_DIV):
+            second = power if op == ca.OP_MUL else -power
+            pending += [(node.dep(1), second), (node.dep(0), power)]
+        elif op in (ca.OP_INV, ca.OP_NEG, ca.OP_SQ):
+            if op == ca.OP_NEG and power % 2:
+                k = -k
+            pending.append((node.dep(0), {ca.OP_INV: -power, ca.OP_SQ: 2 * power}.get(op, power)))
+        else:
+            key = node.element_hash()
+            total = factors.pop(key, (node, 0))[1] + power
+            if total:
+                factors[key] = (node, total)
+    return k, factors
 
 
 def _power_expression(k: float, factors: dict):
@@ -125,15 +130,19 @@ def _power_expression(k: float, factors: dict):
     return -value if k < 0 else value
 
 
-def _terms(expression, sign: int = 1) -> list[tuple[int, Any]]:
-    """``expression = Σ sign_j term_j`` over its sums, differences and negations."""
-    op = expression.op()
-    if op in (ca.OP_ADD, ca.OP_SUB):
-        second = sign if op == ca.OP_ADD else -sign
-        return _terms(expression.dep(0), sign) + _terms(expression.dep(1), second)
-    if op == ca.OP_NEG:
-        return _terms(expression.dep(0), -sign)
-    return [(sign, expression)]
+def _terms(expression) -> list[tuple[int, Any]]:
+    """``expression = Σ sign_j term_j`` over its sums, differences and negations, in order."""
+    terms, pending = [], [(expression, 1)]
+    while pending:
+        node, sign = pending.pop()
+        op = node.op()
+        if op in (ca.OP_ADD, ca.OP_SUB):
+            pending += [(node.dep(1), sign if op == ca.OP_ADD else -sign), (node.dep(0), sign)]
+        elif op == ca.OP_NEG:
+            pending.append((node.dep(0), -sign))
+        else:
+            terms.append((sign, node))
+    return terms
 
 
 def cancelled_quotient(numerator, denominator):
