@@ -21,19 +21,14 @@ _STALL_RESIDUAL = 1e-6
 #: Continuation gives up when its step falls below this fraction of the target.
 _MIN_CONTINUATION_STEP = 1e-4
 
-#: Speeds and coefficients at which a drag law is probed for ``r(v; σ c) = σ r(v; c)``.
+#: Speeds at which a drag law is probed for ``r(v; 0) = 0``.
 _PROBE_SPEEDS = (0.37, 3.1, 41.0, 230.0)
-_PROBE_COEFFICIENTS = (0.013, 0.9)
 
 @lru_cache(maxsize=32)
-def scales_with_coefficient(law: DragLaw) -> bool:
-    """True if ``r(v; σ c) = σ r(v; c)``: then continuation in ``c`` starts from ``r = 0``."""
-    for v in _PROBE_SPEEDS:
-        for c in _PROBE_COEFFICIENTS:
-            base, double = float(law(v, c)), float(law(v, 2 * c))
-            if float(law(v, 0.0)) != 0.0 or abs(double - 2 * base) > 1e-12 * abs(double):
-                return False
-    return True
+def vanishes_without_coefficient(law: DragLaw) -> bool:
+    """True if ``r(v; 0) = 0``: then continuation in ``c`` starts from the cycloid (``r = 0``)
+    on the problem's own system, built once per law whatever ``c``."""
+    return all(float(law(v, 0.0)) == 0.0 for v in _PROBE_SPEEDS)
 
 
 @lru_cache(maxsize=32)
@@ -62,11 +57,13 @@ def continuation(problem: Problem, settings: ShootingSettings, max_calls: int) -
     """Newton solves along ``r_σ = σ r`` from the cycloid (``σ = 0``) to the problem (``σ = 1``).
 
     Steps double after a success and halve after a failure; each solve starts from the linear
-    extrapolation of the last two accepted solutions. For laws linear in ``c`` (the laws
-    (32)-(34)) this is continuation in ``c`` on the problem's own system.
+    extrapolation of the last two accepted solutions. For laws with ``r(v; 0) = 0`` (the laws
+    (32)-(34) among them) this is continuation in ``c`` on the problem's own system, the path
+    ``r(v; σ c)``; a law that does not vanish with ``c`` is scaled as a whole, on a system built
+    for that ``c``.
     """
     law = problem.drag_law
-    if scales_with_coefficient(law):
+    if vanishes_without_coefficient(law):
         system, target, name = shooting_system(problem.time_model, settings), problem.c, "c"
     else:
         homotopy = problem.with_(drag=homotopy_law(law, problem.c)).time_model
