@@ -4,7 +4,8 @@ Every method and form is derived from an :class:`OptimalControlModel`:
 
 * the time form is the model itself, scaled by its declared reference magnitudes;
 * the graph form is :meth:`OptimalControlModel.change_independent` (``d/dx = (1/ẋ) d/dt``,
-  docs/model.md §3), generic for any model with ``ẋ > 0``;
+  docs/model.md §3), generic for any model with ``ẋ > 0``; the factors a rate shares with ``ẋ``
+  cancel (:func:`cancelled_quotient`), so that its derivatives are as short as by hand;
 * the indirect method uses :meth:`OptimalControlModel.pontryagin`: the Hamiltonian
   ``H = L + λᵀ f``, ``λ' = -∂H/∂z`` and ``∂H/∂u = 0`` by automatic differentiation
   (docs/model.md §5);
