@@ -4,7 +4,8 @@ Every method and form is derived from an :class:`OptimalControlModel`:
 
 * the time form is the model itself, scaled by its declared reference magnitudes;
 * the graph form is :meth:`OptimalControlModel.change_independent` (``d/dx = (1/ẋ) d/dt``,
-  docs/model.md §3), generic for any model with ``ẋ > 0``;
+  docs/model.md §3), generic for any model with ``ẋ > 0``; the factors a rate shares with ``ẋ``
+  cancel (:func:`cancelled_quotient`), so that its derivatives are as short as by hand;
 * the indirect method uses :meth:`OptimalControlModel.pontryagin`: the Hamiltonian
   ``H = L + λᵀ f``, ``λ' = -∂H/∂z`` and ``∂H/∂u = 0`` by automatic differentiation
   (docs/model.md §5);
@@ -14,9 +15,10 @@ Every method and form is derived from an :class:`OptimalControlModel`:
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, reduce
 from typing import Any
 
 import casadi as ca
@@ -74,6 +76,98 @@ class NamedLayout:
     def unit(self, name: str) -> str:
         """Unit of ``name``."""
         return self.quantities[self.index(name)].unit
+
+
+def _combined(first: dict, second: dict, sign: int) -> dict:
+    """Powers of ``Π first · (Π second)^sign`` as ``{hash: (factor, exponent)}``, zeros dropped."""
+    merged = dict(first)
+    for key, (node, power) in second.items():
+        total = merged.get(key, (node, 0))[1] + sign * power
+        if total:
+            merged[key] = (node, total)
+        else:
+            merged.pop(key, None)
+    return merged
+
+
+def _power_product(expression) -> tuple[float, dict]:
+    """``expression = k Π fᵢ^nᵢ``: the number ``k`` and ``{hash: (fᵢ, nᵢ)}``.
+
+    Products, quotients, reciprocals, negations and squares are opened (without recursion, so
+    that long products do not reach Python's recursion limit); any other node (a symbol, a sum,
+    a square root, ...) is one factor ``fᵢ``, identified as a node of the expression graph.
+    """
+    k, factors, pending = 1.0, {}, [(expression, 1)]
+    while pending:
+        node, power = pending.pop()
+        if node.is_constant():
+            k *= float(node) ** power
+            continue
+        op = node.op()
+        if op in (ca.OP_MUL, ca.OP_DIV):
+            second = power if op == ca.OP_MUL else -power
+            pending += [(node.dep(1), second), (node.dep(0), power)]
+        elif op in (ca.OP_INV, ca.OP_NEG, ca.OP_SQ):
+            if op == ca.OP_NEG and power % 2:
+                k = -k
+            pending.append((node.dep(0), {ca.OP_INV: -power, ca.OP_SQ: 2 * power}.get(op, power)))
+        else:
+            key = node.element_hash()
+            total = factors.pop(key, (node, 0))[1] + power
+            if total:
+                factors[key] = (node, total)
+    return k, factors
+
+
+def _power_expression(k: float, factors: dict):
+    """The expression ``k Π fᵢ^nᵢ`` of :func:`_power_product`, one division at most."""
+    up = [node if n == 1 else node**n for node, n in factors.values() if n > 0]
+    down = [node if n == -1 else node ** (-n) for node, n in factors.values() if n < 0]
+    value = ca.SX(abs(k))
+    if up:
+        value = reduce(operator.mul, up) if abs(k) == 1 else reduce(operator.mul, up, value)
+    if down:
+        value = value / reduce(operator.mul, down)
+    return -value if k < 0 else value
+
+
+def _terms(expression) -> list[tuple[int, Any]]:
+    """``expression = Σ sign_j term_j`` over its sums, differences and negations, in order."""
+    terms, pending = [], [(expression, 1)]
+    while pending:
+        node, sign = pending.pop()
+        op = node.op()
+        if op in (ca.OP_ADD, ca.OP_SUB):
+            pending += [(node.dep(1), sign if op == ca.OP_ADD else -sign), (node.dep(0), sign)]
+        elif op == ca.OP_NEG:
+            pending.append((node.dep(0), -sign))
+        else:
+            terms.append((sign, node))
+    return terms
+
+
+def cancelled_quotient(numerator, denominator):
+    """``numerator / denominator`` with the factors they share cancelled (docs/model.md §3).
+
+    Both are scalar SX. The denominator is read as a product of powers; every term of the
+    numerator that shares a factor with it is divided on its own, so that the factor cancels
+    (``(v sin θ) / (v cos θ)`` with ``cos θ = 1/s``, ``sin θ = u/s`` is ``u``), and the other
+    terms keep one common division. The value is the quotient's up to round-off; the
+    expression, and every derivative taken of it, is shorter.
+    """
+    k_den, den = _power_product(ca.SX(denominator))
+    shared, rest = [], []
+    for sign, term in _terms(ca.SX(numerator)):
+        k, factors = _power_product(term)
+        cancels = any(key in den and n * den[key][1] > 0 for key, (_, n) in factors.items())
+        if cancels:
+            shared.append(_power_expression(sign * k / k_den, _combined(factors, den, -1)))
+        else:
+            rest.append(term if sign > 0 else -term)
+    if rest:
+        k, factors = _power_product(reduce(operator.add, rest))
+        shared.append(_power_expression(k / k_den, _combined(factors, den, -1)))
+    return reduce(operator.add, shared)
 
 
 #: ``rates(s, states, controls, parameters) -> {state: rate}``, each argument a dict of symbols.
@@ -188,6 +282,10 @@ class OptimalControlModel:
 
         ``dz/dx = f_z / f_x`` and ``L_x = L / f_x`` hold where ``f_x = dx/ds > 0``; the old
         independent variable drops out of autonomous models (it is the cost for minimum time).
+        The factors that ``f_x`` shares with a rate or the cost cancel in the quotient
+        (:func:`cancelled_quotient`), so that the rates in ``x`` are as short as written by hand
+        (for the glide ``y' = u`` and ``dt/dx = s/v``, docs/model.md §3) and so are their
+        derivatives.
 
         Parameters
         ----------
@@ -230,17 +328,17 @@ class OptimalControlModel:
             return values
 
         def rates_and_speed(x, z: dict, u: dict, p: dict):
-            full = {**z, state: x}
-            rates = original.rates(0, full, old_controls(u), p)
-            return rates, rates[state], original.cost(0, full, old_controls(u), p)
+            full, controls = {**z, state: x}, old_controls(u)
+            rates = original.rates(0, full, controls, p)
+            return rates, rates[state], original.cost(0, full, controls, p)
 
         def rates(x, z, u, p):
             full, speed, _ = rates_and_speed(x, z, u, p)
-            return {name: full[name] / speed for name in z}
+            return {name: cancelled_quotient(full[name], speed) for name in z}
 
         def cost(x, z, u, p):
             _, speed, running = rates_and_speed(x, z, u, p)
-            return running / speed
+            return cancelled_quotient(running, speed)
 
         return OptimalControlModel(
             name=f"{self.name}_in_{state}",
