@@ -214,11 +214,17 @@ def resimulate(
     return state
 
 
-def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
+#: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
+#: same transcription.
+COLD, WARM = "cold", "warm"
+
+
+def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
     """One Ipopt call; an evaluation error becomes a failed result with its reason."""
-    start = time.perf_counter()
+    begin = time.perf_counter()
+    solver = solvers[start]
     try:
-        result = solvers[warm](**arguments)
+        result = solver(**arguments)
     except RuntimeError as error:
         reason = str(error).strip().splitlines()[-1][:200]
         return NlpResult(
@@ -228,12 +234,12 @@ def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
             cost=math.nan,
             stats={
                 "iterations": 0,
-                "wall_time": time.perf_counter() - start,
+                "wall_time": time.perf_counter() - begin,
                 "return_status": f"evaluation error: {reason}",
                 "solver_success": False,
             },
         )
-    stats = solvers[warm].stats()
+    stats = solver.stats()
     return NlpResult(
         w=np.array(result["x"]).ravel(),
         lam_w=np.array(result["lam_x"]).ravel(),
@@ -241,21 +247,23 @@ def run_ipopt(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
         cost=float(result["f"]),
         stats={
             "iterations": int(stats.get("iter_count", 0)),
-            "wall_time": time.perf_counter() - start,
+            "wall_time": time.perf_counter() - begin,
             "return_status": stats.get("return_status", ""),
             "solver_success": bool(stats.get("success", False)),
-            "warm_start": warm,
+            "warm_start": start != COLD,
+            "start": start,
         },
     )
 
 
-def warm_or_cold(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
-    """Solve warm (primal-dual start) when ``warm``; if that fails, solve again cold from the
-    same primal point (a warm start with active bounds can fail Ipopt's restoration)."""
-    result = run_ipopt(solvers, arguments, warm)
-    if warm and not result.stats["solver_success"]:
+def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
+    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails,
+    solve again cold from the same primal point (a warm start with active bounds can fail
+    Ipopt's restoration)."""
+    result = run_ipopt(solvers, arguments, start)
+    if start != COLD and not result.stats["solver_success"]:
         cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
-        retry = run_ipopt(solvers, cold, False)
+        retry = run_ipopt(solvers, cold, COLD)
         retry.stats["wall_time"] += result.stats["wall_time"]
         retry.stats["iterations"] += result.stats["iterations"]
         retry.stats["warm_start_failed"] = result.stats["return_status"]
@@ -270,15 +278,30 @@ def warm_or_cold(solvers: dict, arguments: dict, warm: bool) -> NlpResult:
 EXACT_BOUNDS = {"ipopt.bound_relax_factor": 0.0}
 
 
-def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> dict:
-    """Cold and warm Ipopt solvers of one NLP (``direct.ipopt_options`` and
+class Solvers:
+    """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
+    ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1)."""
+
+    def __init__(self, name: str, nlp: dict, tol: float, max_iter: int) -> None:
+        self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
+        self._built: dict[str, ca.Function] = {}
+
+    def __getitem__(self, start: str) -> ca.Function:
+        if start not in self._built:
+            options = ipopt_options(self._tol, self._max_iter, start != COLD)
+            self._built[start] = ca.nlpsol(
+                f"{self._name}_{start}",
+                "ipopt",
+                self._nlp,
+                options | EXACT_BOUNDS,
+            )
+        return self._built[start]
+
+
+def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> Solvers:
+    """The lazily built Ipopt solvers of one NLP (``direct.ipopt_options`` and
     :data:`EXACT_BOUNDS`)."""
-    return {
-        warm: ca.nlpsol(
-            f"{name}_{warm}", "ipopt", nlp, ipopt_options(tol, max_iter, warm) | EXACT_BOUNDS
-        )
-        for warm in (False, True)
-    }
+    return Solvers(name, nlp, tol, max_iter)
 
 
 def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:

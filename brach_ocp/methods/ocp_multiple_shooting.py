@@ -20,6 +20,8 @@ import numpy as np
 
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
+    COLD,
+    WARM,
     Scaling,
     box_bounds,
     failed_solution,
@@ -219,7 +221,7 @@ class OcpMultipleShooting:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
             arguments["x0"] = self.guess(problem, coarse or warm)
-        result = warm_or_cold(self._solvers, arguments, start is not None)
+        result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
         if not result.stats["solver_success"]:
             return failed_solution(problem, self.method, result)
         return self._solution(problem, result)
