@@ -189,6 +189,28 @@ def test_shipped_aircraft_configs_load():
     assert climb_config.problem.control_bounds["alpha"][1] == pytest.approx(math.radians(20))
 
 
+#: The climb on 40 intervals (no refinement) with ``q <= 50 kPa``: the unconstrained path
+#: reaches 58.3 kPa at Mach 0.9 near sea level. Reference time measured on this code; the
+#: 40-interval re-simulation misses by 4.9e-5, hence ``verify_tol = 1e-4`` on this grid.
+Q_MAX, Q_LIMITED_TIME, UNLIMITED_40 = 50e3, 322.89961, 320.69526
+
+
+def test_a_dynamic_pressure_bound_from_a_config_is_active_and_respected(tmp_path):
+    text = "aircraft: bryson\nproblem: {dynamic_pressure_max_kpa: 50}\n"
+    config = load_aircraft_config(_config(tmp_path, text))
+    assert [c.name for c in config.problem.path_constraints] == ["mach", "dynamic_pressure"]
+    solution = solve_ocp(config.problem, intervals=40, accuracy=0, verify_tol=1e-4)
+    assert solution.success, solution.message
+    assert solution.final_time == pytest.approx(Q_LIMITED_TIME, rel=1e-6)
+    assert solution.final_time - UNLIMITED_40 > 2.0
+    spec = config.problem.model.notes["spec"]
+    density = np.array([float(spec.atmosphere.state(h).density) for h in solution.samples["h"]])
+    pressure = 0.5 * density * solution.samples["v"] ** 2
+    # Imposed at the collocation points; the nodes between them stay within 1e-4 of it.
+    assert pressure.max() <= Q_MAX * (1 + 1e-4)
+    assert pressure.max() >= Q_MAX * (1 - 1e-4)
+
+
 @pytest.mark.parametrize(
     "text, words",
     [
@@ -199,6 +221,18 @@ def test_shipped_aircraft_configs_load():
         ("aircraft: sailplane\nproblem: {mass_kg: -5}\n", ["problem", "mass"]),
         ("aircraft: bryson\nmethods: {collocation: {degree: 0}}\n", ["degree", "got 0"]),
         ("aircraft: bryson\nmethods: {spline: {}}\n", ["methods.spline", "collocation"]),
+        (
+            "aircraft: bryson\nproblem: {dynamic_pressure_max_kpa: -3}\n",
+            ["problem.dynamic_pressure_max_kpa", "-3", "[0.001, 10000]"],
+        ),
+        (
+            "aircraft: sailplane\nproblem: {load_factor_max: 25}\n",
+            ["problem.load_factor_max", "25", "[-20, 20]"],
+        ),
+        (
+            "aircraft: sailplane\nproblem: {load_factor_min: 2, load_factor_max: 1}\n",
+            ["problem.load_factor_min", "2.0", "load_factor_max = 1.0"],
+        ),
     ],
 )
 def test_bad_aircraft_configs_name_file_key_value(tmp_path, text, words):

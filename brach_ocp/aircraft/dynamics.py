@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -36,6 +37,7 @@ from brach_ocp.aircraft import aerodynamics
 from brach_ocp.aircraft.aerodynamics import AeroForces, ParabolicPolar
 from brach_ocp.aircraft.atmosphere import STANDARD_GRAVITY, Atmosphere, AtmosphereState
 from brach_ocp.aircraft.propulsion import Propulsion
+from brach_ocp.model.ocp_problem import PathConstraint
 
 #: State names, in the order of the equations above; ``x`` and ``m`` are optional.
 STATE_NAMES = ("x", "h", "v", "gamma", "m")
@@ -253,3 +255,25 @@ def load_factor(states: Mapping[str, Any], controls: Mapping[str, Any], spec: Ai
 def specific_energy(states: Mapping[str, Any], spec: AircraftSpec) -> Any:
     """Energy height ``E = h + v^2 / (2 g)`` (m)."""
     return states["h"] + states["v"] ** 2 / (2 * spec.gravity)
+
+
+@cache
+def load_factor_constraint(spec: AircraftSpec, lower: float, upper: float) -> PathConstraint:
+    """``lower <= n = L / (m g) <= upper`` along the path (docs/aircraft.md §5), one object
+    per spec and bounds so that a built NLP is reused."""
+
+    def load(t, z, u, p):
+        return load_factor(z, u, spec)
+
+    return PathConstraint("load_factor", load, lower, upper)
+
+
+@cache
+def dynamic_pressure_constraint(spec: AircraftSpec, upper: float) -> PathConstraint:
+    """``q = ρ v² / 2 <= upper`` (Pa) along the path (docs/aircraft.md §5), one object per
+    spec and bound; the constraint is ``q / upper <= 1``, a row of order one for Ipopt."""
+
+    def pressure(t, z, u, p):
+        return dynamic_pressure(z, spec) / upper
+
+    return PathConstraint("dynamic_pressure", pressure, -math.inf, 1.0)

@@ -17,6 +17,7 @@ the cases are described in docs/aircraft.md.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,7 +28,12 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.aircraft.climb import min_time_climb_problem
-from brach_ocp.aircraft.dynamics import flight_condition, specific_energy
+from brach_ocp.aircraft.dynamics import (
+    dynamic_pressure_constraint,
+    flight_condition,
+    load_factor_constraint,
+    specific_energy,
+)
 from brach_ocp.aircraft.glider import sailplane_glide_problem
 from brach_ocp.methods.ocp_api import OCP_METHODS, ocp_options, solve_ocp
 from brach_ocp.model.ocp_problem import OcpProblem
@@ -56,6 +62,13 @@ _PROBLEM_KEYS: dict[str, dict[str, tuple[str, float]]] = {
         "final_speed": ("final_speed", 1.0),
         "mass_kg": ("mass", 1.0),
     },
+}
+#: Path-constraint keys of every aircraft: ``{config key: (lowest, highest allowed, factor to
+#: SI)}``; the load factor ``n = L / (m g)`` is dimensionless, ``q`` in kPa (docs/aircraft.md §5).
+_PATH_KEYS: dict[str, tuple[float, float, float]] = {
+    "load_factor_min": (-20.0, 20.0, 1.0),
+    "load_factor_max": (-20.0, 20.0, 1.0),
+    "dynamic_pressure_max_kpa": (1e-3, 1e4, _KM),
 }
 _FACTORIES: dict[str, Callable[..., OcpProblem]] = {
     "bryson": min_time_climb_problem,
@@ -98,18 +111,55 @@ def _number(path: Path, key: str, value: Any, factor: float) -> Any:
 def _problem(path: Path, aircraft: str, given: Any) -> OcpProblem:
     """The problem of ``aircraft`` from the ``problem`` mapping."""
     keys = _PROBLEM_KEYS[aircraft]
+    allowed = sorted(keys) + list(_PATH_KEYS)
     if not isinstance(given, dict):
-        raise _error(path, "problem", given, f"a mapping with keys among {sorted(keys)}")
-    arguments = {}
+        raise _error(path, "problem", given, f"a mapping with keys among {allowed}")
+    arguments, limits = {}, {}
     for key, value in given.items():
+        if key in _PATH_KEYS:
+            limits[key] = _limit(path, key, value)
+            continue
         if key not in keys:
-            raise _error(path, f"problem.{key}", value, f"a key among {sorted(keys)}")
+            raise _error(path, f"problem.{key}", value, f"a key among {allowed}")
         name, factor = keys[key]
         arguments[name] = _number(path, f"problem.{key}", value, factor)
     try:
-        return _FACTORIES[aircraft](**arguments)
+        problem = _FACTORIES[aircraft](**arguments)
     except (ValueError, TypeError) as error:
         raise ValueError(f"{path}: problem: {error}") from None
+    return with_path_limits(problem, limits, path)
+
+
+def _limit(path: Path, key: str, value: Any) -> float:
+    """A path-constraint bound of ``key`` within its allowed range, in SI units."""
+    lowest, highest, factor = _PATH_KEYS[key]
+    number = _number(path, f"problem.{key}", value, 1.0)
+    if not isinstance(number, float) or not lowest <= number <= highest:
+        raise _error(path, f"problem.{key}", value, f"a number in [{lowest:g}, {highest:g}]")
+    return number * factor
+
+
+def with_path_limits(problem: OcpProblem, limits: dict[str, float], path: Path) -> OcpProblem:
+    """``problem`` with the load-factor and dynamic-pressure path constraints of ``limits``
+    (keys of :data:`_PATH_KEYS`, values in SI) added to its own (docs/aircraft.md §5).
+
+    Raises
+    ------
+    ValueError
+        When ``load_factor_min`` is not below ``load_factor_max``, naming both values.
+    """
+    spec, extra = problem.model.notes["spec"], []
+    low, high = limits.get("load_factor_min", -math.inf), limits.get("load_factor_max", math.inf)
+    if not low < high:
+        allowed = f"a number below load_factor_max = {high!r}"
+        raise _error(path, "problem.load_factor_min", low, allowed)
+    if math.isfinite(low) or math.isfinite(high):
+        extra.append(load_factor_constraint(spec, low, high))
+    if "dynamic_pressure_max_kpa" in limits:
+        extra.append(dynamic_pressure_constraint(spec, limits["dynamic_pressure_max_kpa"]))
+    if not extra:
+        return problem
+    return dataclasses.replace(problem, path_constraints=(*problem.path_constraints, *extra))
 
 
 def _methods(path: Path, given: Any) -> dict[str, dict[str, Any]]:
