@@ -3,7 +3,10 @@
 Run: ``python bench/bench_aircraft.py``. Prints wall and CPU time of a cold solve (building the
 NLPs and solving; bar 2 s), of a warm re-solve from that solution (bar 0.3 s), Ipopt
 iterations and the final time, for the two-level ladder 40 -> 80 intervals (relative change
-1.4e-5) and for the ladder converged to 1e-6 (40 -> 320 intervals, no bar).
+1.4e-5) and for the ladder converged to 1e-6 (40 -> 320 intervals), the warm re-solve of the
+same climb with a 0.1 % heavier start, and the peer figure: dymos' ``min_time_climb`` example
+when dymos and pyoptsparse (its Ipopt driver) import, else the reason it is skipped
+(docs/aircraft.md §2).
 """
 
 from __future__ import annotations
@@ -53,6 +56,31 @@ def main() -> None:
         row(f"climb {label}: warm re-solve, CPU", cpu, "s")
         row(f"climb {label}: warm Ipopt iterations", iterations(warm), "")
         row(f"climb {label}: final time ({cold.status})", cold.final_time, "s")
+        heavier = min_time_climb_problem(initial_mass=1.001 * problem.initial["m"])
+        warm, wall, cpu = measured(
+            lambda o=options, c=cold, h=heavier: solve_ocp(h, initial_guess=c, **o)
+        )
+        row(f"climb {label}: warm re-solve, mass +0.1 %, wall", wall, "s", "bar <= 0.3 s")
+        row(f"climb {label}: warm re-solve, mass +0.1 %, iterations", iterations(warm), "")
+    peer()
+
+
+def peer() -> None:
+    """dymos' ``min_time_climb`` example (Radau, 12 segments of order 3, Ipopt), if it runs."""
+    try:
+        import pyoptsparse  # noqa: F401
+        from dymos.examples.min_time_climb.test.test_ex_min_time_climb import min_time_climb
+    except ImportError as error:
+        print(f"peer dymos min_time_climb: skipped ({error})")
+        return
+    result, wall, _ = measured(
+        lambda: min_time_climb(
+            optimizer="IPOPT", num_seg=12, transcription="radau-ps", transcription_order=3
+        )
+    )
+    row("peer dymos min_time_climb: wall", wall, "s")
+    final = float(result.get_val("traj.phase0.timeseries.time")[-1, 0])
+    row("peer dymos min_time_climb: final time", final, "s")
 
 
 if __name__ == "__main__":
