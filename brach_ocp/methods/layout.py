@@ -9,14 +9,15 @@ import numpy as np
 class Layout:
     """Blocks of symbols or expressions stacked in one vector, each a ``rows × cols`` matrix."""
 
-    def __init__(self) -> None:
+    def __init__(self, kind: type = ca.SX) -> None:
         self._blocks: dict[str, tuple[int, int, int]] = {}
         self._symbols: list[ca.SX] = []
+        self._kind = kind
         self.size = 0
 
     def add(self, name: str, rows: int, cols: int = 1) -> ca.SX:
-        """Add a block of new symbols and return its matrix."""
-        return self.add_expression(name, ca.SX.sym(name, rows, cols))
+        """Add a block of new symbols (``SX``, or ``MX`` if the layout is of that kind)."""
+        return self.add_expression(name, self._kind.sym(name, rows, cols))
 
     def add_expression(self, name: str, matrix: ca.SX) -> ca.SX:
         """Add a block holding given expressions (for instance a block of constraints)."""
