@@ -1,8 +1,8 @@
 """Benchmarks of brach-ocp: prints a table of measured figures against their targets.
 
 Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirect``, ``spline``,
-``cli``, ``sweep``, ``robust`` (default: all). Timings are wall-clock on this machine. The
-"bar" column is the target the README's "Benchmarks" table gives for each figure.
+``cli``, ``sweep``, ``robust``, ``memory`` (default: all). Timings are wall-clock on this
+machine. The "bar" column is the target the README's "Benchmarks" table gives for each figure.
 """
 
 from __future__ import annotations
@@ -204,6 +204,44 @@ def bench_robust() -> None:
     row("random problems: 95th percentile solve time", np.percentile(times, 95) * 1e3, "ms", "")
 
 
+MEMORY_SAMPLE = 200
+MEMORY_METHODS = ("collocation", "multiple_shooting", "spline")
+
+
+def bench_memory() -> None:
+    """Peak resident memory of one process solving random problems by several methods.
+
+    The built-solver caches are bounded by memory (brach_ocp.cache, ``BRACH_OCP_CACHE_MB``): the
+    peak should stay below the baseline (after import and a first solve) plus that budget.
+    """
+    import resource
+
+    from brach_ocp import cache
+
+    bo.solve(bo.Problem.paper(), "collocation")
+    baseline = cache.resident_bytes() - cache.cache_info().bytes
+    rng = np.random.default_rng(20261214)
+    start = time.perf_counter()
+    for _ in range(MEMORY_SAMPLE):
+        problem = random_problem(rng)
+        for method in MEMORY_METHODS:
+            if method != "spline" or problem.v0 > 0:
+                bo.solve(problem, method)
+    elapsed = time.perf_counter() - start
+    info = cache.cache_info()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    mb = 2.0**20
+    label = f"{MEMORY_SAMPLE} random problems x {'/'.join(MEMORY_METHODS)}"
+    row(f"{label}: baseline RSS (no cache)", baseline / mb, "MB", "")
+    row(f"{label}: cache budget", info.budget / mb, "MB", "")
+    row(f"{label}: peak RSS", peak / mb, "MB", f"<= {(baseline + info.budget) / mb:.0f}")
+    row(f"{label}: final RSS", cache.resident_bytes() / mb, "MB", "")
+    row(f"{label}: cached entries", info.entries, "entries", "")
+    row(f"{label}: estimated cache size", info.bytes / mb, "MB", f"<= {info.budget / mb:.0f}")
+    row(f"{label}: evictions", info.evictions, "count", "")
+    row(f"{label}: wall time", elapsed, "s", "")
+
+
 SECTIONS = {
     "direct": bench_direct,
     "indirect": bench_indirect,
@@ -211,6 +249,7 @@ SECTIONS = {
     "cli": bench_cli,
     "sweep": bench_sweep,
     "robust": bench_robust,
+    "memory": bench_memory,
 }
 
 

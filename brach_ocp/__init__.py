@@ -2,36 +2,55 @@
 
 After Craifaleanu & Petre, "Influence of drag force upon the shortest time trajectory of an
 aircraft", INCAS Bulletin 7(2), 2015.
+
+The public names are imported on first use (module ``__getattr__``), so that ``import
+brach_ocp`` is cheap and the command line (:mod:`brach_ocp.entry`) can handle Ctrl-C before
+CasADi is loaded.
 """
 
-from brach_ocp import methods
-from brach_ocp.api import solve
-from brach_ocp.methods.pontryagin import solve_pontryagin
-from brach_ocp.model import DRAG_LAWS, MODELS, DragLaw, Problem, custom_drag_law
-from brach_ocp.model.ocp import OptimalControlModel
-from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
-from brach_ocp.solution import Solution, Status
-from brach_ocp.studies import Comparison, compare, load_config, run_study
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
-METHODS = methods.METHODS
 
-__all__ = [
-    "DRAG_LAWS",
-    "METHODS",
-    "MODELS",
-    "Comparison",
-    "DragLaw",
-    "OcpProblem",
-    "OptimalControlModel",
-    "PathConstraint",
-    "Problem",
-    "Solution",
-    "Status",
-    "compare",
-    "custom_drag_law",
-    "load_config",
-    "run_study",
-    "solve",
-    "solve_pontryagin",
-]
+#: Public name -> (module, attribute in it); ``None`` for the module itself.
+_LAZY = {
+    "DRAG_LAWS": ("brach_ocp.model", "DRAG_LAWS"),
+    "METHODS": ("brach_ocp.methods", "METHODS"),
+    "MODELS": ("brach_ocp.model", "MODELS"),
+    "Comparison": ("brach_ocp.studies", "Comparison"),
+    "DragLaw": ("brach_ocp.model", "DragLaw"),
+    "OcpProblem": ("brach_ocp.model.ocp_problem", "OcpProblem"),
+    "OptimalControlModel": ("brach_ocp.model.ocp", "OptimalControlModel"),
+    "PathConstraint": ("brach_ocp.model.ocp_problem", "PathConstraint"),
+    "Problem": ("brach_ocp.model", "Problem"),
+    "Solution": ("brach_ocp.solution", "Solution"),
+    "Status": ("brach_ocp.solution", "Status"),
+    "compare": ("brach_ocp.studies", "compare"),
+    "custom_drag_law": ("brach_ocp.model", "custom_drag_law"),
+    "load_config": ("brach_ocp.studies", "load_config"),
+    "run_study": ("brach_ocp.studies", "run_study"),
+    "solve": ("brach_ocp.api", "solve"),
+    "solve_pontryagin": ("brach_ocp.methods.pontryagin", "solve_pontryagin"),
+    "methods": ("brach_ocp.methods", None),
+}
+
+__all__ = sorted(name for name in _LAZY if name != "methods")
+
+
+def __getattr__(name: str) -> Any:
+    """Import the public ``name`` on first use and keep it as a module attribute."""
+    try:
+        module_name, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'brach_ocp' has no attribute {name!r}") from None
+    module = importlib.import_module(module_name)
+    value = module if attribute is None else getattr(module, attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})

@@ -1,5 +1,5 @@
-"""``python -m brach_ocp``: the ``brach-ocp`` command line."""
+"""``python -m brach_ocp``: the ``brach-ocp`` command line (:mod:`brach_ocp.entry`)."""
 
-from brach_ocp.cli import main
+from brach_ocp.entry import run
 
-raise SystemExit(main())
+run()

@@ -397,6 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Without ``argv`` (the program itself: ``sys.argv``), the solvers' stderr stays hidden up
     to the exit of the process, clean-up at exit included.
     """
+    from brach_ocp.entry import raise_if_received
     from brach_ocp.studies import console, signals
 
     try:
@@ -408,6 +409,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     hidden = console.native_output_hidden(args.verbose, until_exit=argv is None)
     with hidden as stream, signals.handled():
         try:
+            raise_if_received()  # a signal that came while the program started
             return _run_command(args)
         except KeyboardInterrupt as interrupt:
             resumable = args.command == "run" and getattr(args, "resumable", True)

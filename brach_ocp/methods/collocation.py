@@ -10,12 +10,13 @@ The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` o
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     DirectOptions,
@@ -385,7 +386,7 @@ class CollocationTranscription(DirectTranscription):
         return multiplier_from_costate(self.form, problem, costate, speeds)
 
 
-@lru_cache(maxsize=64)
+@bounded_cache
 def collocation_transcription(model: OptimalControlModel, grid: Grid) -> CollocationTranscription:
     """The transcription of ``model`` on ``grid``, built once and reused."""
     return CollocationTranscription(FORMS[grid.form](model), grid)

@@ -15,12 +15,12 @@ estimate meets ``accuracy``, as for collocation.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     DirectOptions,
@@ -306,7 +306,7 @@ class MultipleShootingTranscription(DirectTranscription):
         )
 
 
-@lru_cache(maxsize=64)
+@bounded_cache
 def multiple_shooting_transcription(
     model: OptimalControlModel, grid: ShootingGrid
 ) -> MultipleShootingTranscription:

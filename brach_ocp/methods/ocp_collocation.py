@@ -17,11 +17,12 @@ with ``J = t_ref J_s`` and ``z = offset + scale ζ``: ``λ_z = (t_ref / scale_z)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation import CollocationScheme
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
@@ -336,7 +337,7 @@ class OcpCollocation:
         return {f"lambda_{name}": costate[k] for k, name in enumerate(problem.model.states)}
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def ocp_collocation(
     model: OptimalControlModel, path_constraints: tuple, grid: CollocationGrid
 ) -> OcpCollocation:

@@ -14,12 +14,12 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import NlpResult, ipopt_options
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
@@ -165,7 +165,7 @@ def lagrange_basis(roots: tuple[float, ...], s: Any) -> list:
 RESIMULATION_OPTIONS = {"abstol": 1e-12, "reltol": 1e-11, "max_num_steps": 100000}
 
 
-@lru_cache(maxsize=64)
+@bounded_cache
 def interval_integrator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
     """One interval by CVODES: ``(x0 = ζ, p = [U, t0, Δt, p, offset, scale]) -> xf``.
 

@@ -13,11 +13,11 @@ hold at the nodes. The costates come from the continuity multipliers exactly as 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,
@@ -285,7 +285,7 @@ class OcpMultipleShooting:
         )
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def ocp_multiple_shooting(
     model: OptimalControlModel, path_constraints: tuple, grid: ShootingGrid
 ) -> OcpMultipleShooting:

@@ -40,12 +40,13 @@ from __future__ import annotations
 import contextlib
 import time
 from dataclasses import dataclass, replace
-from functools import cache, lru_cache
+from functools import cache
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache, charged
 from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options, ipopt_verdict
 from brach_ocp.methods.layout import Layout
@@ -288,7 +289,8 @@ class SplineTranscription:
             # would start Ipopt with a large dual infeasibility
             options["ipopt.bound_mult_init_method"] = "mu-based"
             name = f"spline_{self.model.name}_{'warm' if warm else 'cold'}"
-            self._solvers[warm] = ca.nlpsol(name, "ipopt", self._nlp, options)
+            with charged(self):  # built on first use: its memory belongs to this entry
+                self._solvers[warm] = ca.nlpsol(name, "ipopt", self._nlp, options)
         return self._solvers[warm]
 
     def _step_values(self, grid: SplineGrid, problem: Problem, eta: np.ndarray) -> tuple:
@@ -453,7 +455,7 @@ def _status(info: dict, least_speed: float) -> tuple[Status, str]:
     return Status.SOLVED, f"Ipopt: {info['return_status']}"
 
 
-@lru_cache(maxsize=64)
+@bounded_cache
 def spline_transcription(
     model: OptimalControlModel, options: SplineOptions
 ) -> SplineTranscription:

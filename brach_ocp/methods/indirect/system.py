@@ -9,11 +9,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.pontryagin.shooting import casadi_message as _casadi_error
 from brach_ocp.methods.pontryagin.system import CVODES_OPTIONS, ShootingSettings
@@ -47,7 +47,7 @@ def problem_scales(problem: Problem) -> np.ndarray:
     return np.array([length, 1.0, speed, length / speed**3])
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def scaled_euler_lagrange(model: OptimalControlModel) -> ca.Function:
     """System (24) on ``ξ`` and scaled states: ``(Z, p) -> (dZ/dξ, d(t V/L)/dξ)``."""
     states, p = ca.SX.sym("Z", 4), model.parameters.symbol("p")
@@ -215,7 +215,7 @@ class ShootingSystem:
         return ca.Function("shooting_trajectory", [w, p], [out["xf"], out["qf"]])
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def shooting_system(model: OptimalControlModel, settings: ShootingSettings) -> ShootingSystem:
     """The shooting system of ``model`` for ``settings``, built once and reused."""
     return ShootingSystem(model, settings)

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.pontryagin.system import PontryaginSystem
 from brach_ocp.model.glide import GLIDE_STATES
 from brach_ocp.model.ocp import OptimalControlModel
@@ -50,7 +50,7 @@ def glide_ocp_problem(problem: Problem) -> OcpProblem:
     )
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def _position_costates(model: OptimalControlModel) -> ca.Function:
     """``(z, θ, p_v, p) -> (p_x, p_y)`` from ``H = 0`` and ``∂H/∂θ = 0`` (docs/model.md §5).
 

@@ -27,12 +27,13 @@ import contextlib
 import io
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache, charged
 from brach_ocp.methods.layout import Layout
 from brach_ocp.model.ocp import OptimalControlModel
 
@@ -256,7 +257,15 @@ class PontryaginSystem:
 
     @cached_property
     def rootfinder(self) -> ca.Function:
-        """CasADi's Newton on :attr:`residual`; failures are reported, not raised."""
+        """CasADi's Newton on :attr:`residual`; failures are reported, not raised.
+
+        Built on first use, with what it needs (the integrator, the residual), and charged to
+        this system's cache entry (:func:`brach_ocp.cache.charged`).
+        """
+        with charged(self):
+            return self._build_rootfinder()
+
+    def _build_rootfinder(self) -> ca.Function:
         return ca.rootfinder(
             "pontryagin_newton",
             "newton",
@@ -273,7 +282,8 @@ class PontryaginSystem:
         """``(w, d) -> (W, r)`` on ``points`` values of ``σ`` per segment (``n_w × (n points)``),
         with the residuals recomputed from this integration's segment ends."""
         if points not in self._trajectories:
-            self._trajectories[points] = self._build_trajectory(points)
+            with charged(self):
+                self._trajectories[points] = self._build_trajectory(points)
         return self._trajectories[points]
 
     def _build_trajectory(self, points: int) -> ca.Function:
@@ -293,7 +303,7 @@ class PontryaginSystem:
         return np.concatenate([problem.parameter_vector, initial, targets])
 
 
-@lru_cache(maxsize=32)
+@bounded_cache
 def pontryagin_system(
     model: OptimalControlModel, fixed: tuple[str, ...], settings: ShootingSettings
 ) -> PontryaginSystem:
