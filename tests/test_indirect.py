@@ -239,3 +239,25 @@ def test_casadi_dumps_stay_hidden_unless_verbose(capsys):
     assert "Input 0" not in capsys.readouterr().err
     bo.solve(problem, "indirect", verbose=True)
     assert "Input 0" in capsys.readouterr().err
+
+
+#: Constant drag just below its energy limit on the paper's data (docs/model.md §7): the final
+#: speed is about 2 m/s; collocation's time converged to 1e-10 (``accuracy=1e-10``, 320
+#: intervals, error estimate 7.8e-12).
+NEAR_LIMIT_C, NEAR_LIMIT_TIME = 9.999, 19.622659590801597
+
+
+def test_near_the_constant_drag_limit_it_starts_from_collocation_on_finer_segments():
+    problem = bo.Problem.paper(drag="constant", c=NEAR_LIMIT_C)
+    direct = bo.solve(problem, "collocation")
+    assert direct.success
+    assert direct.final_time == pytest.approx(NEAR_LIMIT_TIME, rel=1e-9)
+    solution = bo.solve(problem, "indirect", variant="multiple", initial_guess=direct)
+    assert solution.success, solution.message
+    assert solution.final_time == pytest.approx(direct.final_time, rel=1e-8)
+    assert solution.final_time == pytest.approx(NEAR_LIMIT_TIME, rel=1e-8)
+    # on the default 8 segments the residual stays above the tolerance; 16 meet it
+    assert solution.stats["segments"] == 16
+    first = solution.stats["attempts"][0]
+    assert first["status"] == "not_converged"
+    assert "residual 2.9e-08 above 1e-08" in first["message"]

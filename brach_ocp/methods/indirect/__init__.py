@@ -24,17 +24,17 @@ indirect solution, or a collocation one, whose defect multipliers give ``λ = -p
 continuation in the drag from the frictionless case, where the cycloid gives ``y'`` and ``λ``
 exactly; the ``λ(x)`` of a fresh collocation solve. ``variant="auto"`` runs single shooting
 (guess, ``initial_guess``, continuation), then multiple shooting (guess, ``initial_guess``,
-collocation, continuation).
+collocation, the same on finer segments (:func:`_finer_segments`), continuation).
 
 A solution is accepted only if the residuals recomputed on the output integration are small,
 every value is finite and ``v > 0`` on the whole path; the drift of the first integrals ``C``
 and ``H`` along it is reported as the accuracy check.
 """
 
-
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -82,14 +82,46 @@ class Indirect:
         variants = ("single", "multiple") if options.variant == "auto" else (options.variant,)
         context = _Context(problem, options, initial_guess)
         attempts: list[Attempt] = []
+        finer = _finer_segments(options)
         for variant in variants:
             segments = 1 if variant == "single" else options.segments
-            for kind in start_kinds(options, initial_guess, variant):
-                attempt = context.attempt(variant, segments, kind)
-                attempts.append(attempt)
-                if attempt.solution is not None and attempt.solution.success:
-                    return _finish(attempt.solution, attempts, clock)
+            kinds = start_kinds(options, initial_guess, variant)
+            if variant == "multiple" and "continuation" in kinds:  # finer segments first
+                kinds.insert(kinds.index("continuation"), "finer")
+            elif variant == "multiple":
+                kinds.append("finer")
+            for kind in kinds:
+                for attempt in context.attempts(variant, segments, kind, finer):
+                    attempts.append(attempt)
+                    if attempt.solution is not None and attempt.solution.success:
+                        return _finish(attempt.solution, attempts, clock)
         return _finish(_failed(problem, self.name, attempts), attempts, clock)
+
+
+#: Most segments, and the tightest integrator tolerance, the last resort goes to.
+MAX_SEGMENTS, MIN_INTEGRATOR_TOL = 256, 1e-14
+
+
+def _finer_segments(options: IndirectOptions) -> list[tuple[int, float]]:
+    """``(segments, integrator_tol)`` of the last resort: multiple shooting from a direct
+    solution on 2, 4 and 8 times ``options.segments`` (at most :data:`MAX_SEGMENTS`), the
+    integrator tolerance divided by 10, 100 and 100 (at least :data:`MIN_INTEGRATOR_TOL`).
+
+    Near a limit of the drag (docs/model.md §7: constant drag close to its energy limit, where
+    the final speed tends to zero) ``λ`` and ``y'`` vary fast near ``P1``: on few segments the
+    shooting residual recomputed on the output grid stays above the tolerance, and the
+    integration error, amplified there, shows in the final time. Only for the variants and
+    starts that use multiple shooting from a direct solution (``variant`` ``"auto"`` or
+    ``"multiple"``, ``start`` ``"auto"`` or ``"direct"``).
+    """
+    if options.variant == "single" or options.start not in ("auto", "direct"):
+        return []
+    steps = ((2, 10.0), (4, 100.0), (8, 100.0))
+    return [
+        (options.segments * factor, max(options.integrator_tol / divisor, MIN_INTEGRATOR_TOL))
+        for factor, divisor in steps
+        if options.segments * factor <= MAX_SEGMENTS
+    ]
 
 
 class _Context:
@@ -99,10 +131,11 @@ class _Context:
         self.problem, self.options, self.initial_guess = problem, options, initial_guess
         self._collocation: Solution | None = None
 
-    def settings(self, segments: int) -> ShootingSettings:
-        """Shooting settings for ``segments``."""
+    def settings(self, segments: int, integrator_tol: float | None = None) -> ShootingSettings:
+        """Shooting settings for ``segments`` (and ``integrator_tol``, default the option's)."""
         o = self.options
-        return ShootingSettings(segments, o.integrator_tol, o.tol, o.max_iter)
+        tol = o.integrator_tol if integrator_tol is None else integrator_tol
+        return ShootingSettings(segments, tol, o.tol, o.max_iter)
 
     def collocation(self) -> Solution:
         """A collocation solution of the problem (solved once per indirect solve)."""
@@ -117,9 +150,27 @@ class _Context:
                 )
         return self._collocation
 
-    def attempt(self, variant: str, segments: int, kind: StartKind) -> Attempt:
+    def attempts(
+        self, variant: str, segments: int, kind: str, finer: list[tuple[int, float]]
+    ) -> Iterator[Attempt]:
+        """The attempts of one start; ``"finer"``: multiple shooting from the direct solution
+        (``initial_guess`` or a collocation solve) on each of the ``finer`` settings."""
+        if kind != "finer":
+            yield self.attempt(variant, segments, kind)
+            return
+        usable = solution_sampler(self.initial_guess) is not None
+        if not usable and not self.collocation().success:
+            return
+        for count, integrator_tol in finer:
+            yield self.attempt(
+                variant, count, "solution" if usable else "collocation", integrator_tol
+            )
+
+    def attempt(
+        self, variant: str, segments: int, kind: StartKind, integrator_tol: float | None = None
+    ) -> Attempt:
         """Run one (variant, start) pair and build its solution if Newton converged."""
-        settings = self.settings(segments)
+        settings = self.settings(segments, integrator_tol)
         system = shooting_system(self.problem.time_model, settings)
         if kind == "continuation":
             attempt = continuation(self.problem, settings, self.options.continuation_steps)
