@@ -7,6 +7,10 @@ fine mesh can weigh as much as a hundred coarse ones. :func:`bounded_cache` inst
 entry the growth of the process heap while it was built and keeps the total of all bounded
 caches of the process under one budget, evicting the least recently used entries of any of them.
 
+Before an entry is built, entries are evicted to make room for one as large as the largest
+that function has built, so the budget also holds during the build; memory freed by evictions
+is handed back to the system (glibc's ``malloc_trim``).
+
 The budget is ``DEFAULT_BUDGET_MB`` megabytes unless the environment variable
 ``BRACH_OCP_CACHE_MB`` gives another (read when the first entry is stored; ``0`` keeps nothing
 beyond the entry just built). :func:`set_budget` changes it at run time.
@@ -85,6 +89,17 @@ def _resident() -> int:
         return int(peak) * (1 if sys.platform == "darwin" else 1024)
 
 
+def _malloc_trim() -> Callable[[], None]:
+    """glibc's ``malloc_trim(0)`` (give freed heap back to the system), else a no-op."""
+    try:
+        trim = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return lambda: None
+    return lambda: trim(0) and None
+
+
+_trim = _malloc_trim() if sys.platform.startswith("linux") else (lambda: None)
+
 #: The memory measure used to charge entries, in bytes.
 heap_bytes: Callable[[], int] = _mallinfo2() or _resident
 
@@ -152,9 +167,16 @@ class _Store:
     def shrink(self) -> None:
         """Evict least recently used entries until the total is within the budget (the entry
         just built goes too if it alone exceeds the budget: its caller still gets it)."""
-        limit = self.limit()
-        while self.total > limit and self.entries:
+        self.reserve(0)
+
+    def reserve(self, size: int) -> None:
+        """Evict least recently used entries until ``size`` more bytes fit in the budget."""
+        limit, evicted = self.limit(), False
+        while self.total + size > limit and self.entries:
             self._evict(next(iter(self.entries)))
+            evicted = True
+        if evicted:
+            _trim()
 
     def _evict(self, key: tuple) -> None:
         entry = self.entries.pop(key)
@@ -249,6 +271,7 @@ def bounded_cache(function: Callable) -> Callable:
     ``cache_info()`` (:func:`cache_info`, all caches).
     """
     owner = id(function)
+    largest = [0]
 
     @functools.wraps(function)
     def wrapper(*args: Hashable, **kwargs: Hashable) -> Any:
@@ -258,8 +281,12 @@ def bounded_cache(function: Callable) -> Callable:
             if entry is not None:
                 _STORE.entries.move_to_end(key)
                 return entry.value
+            # room for an entry as large as the largest this function built, so that the
+            # budget also holds while the new entry is being built
+            _STORE.reserve(largest[0])
             with _measured() as size:
                 value = function(*args, **kwargs)
+            largest[0] = max(largest[0], size[0])
             _STORE.add(key, value, size[0])
             return value
 

@@ -1,5 +1,7 @@
 """Direct collocation against the cycloid, between its two forms, and its order of convergence."""
 
+import math
+
 import numpy as np
 import pytest
 from references import (
@@ -127,3 +129,56 @@ def test_a_start_from_the_other_form_is_accepted():
     time = bo.solve(problem, "collocation", form="time", initial_guess=graph)
     assert graph.success and time.success, (graph.message, time.message)
     assert time.final_time == pytest.approx(graph.final_time, rel=FORMS_AGREE_TOL)
+
+
+def _straight_segment(v: float, dx: float, dy: float, g: float, c: float) -> tuple[float, float]:
+    """Time and end speed along a straight segment under linear drag ``r = c v`` (§2, §7).
+
+    On the segment ``dv/dt = -a - c v`` with ``a = g sin θ``, so ``v(t) = k e^{-ct} - a/c`` and
+    the distance ``s(t) = k (1 - e^{-ct}) / c - a t / c`` with ``k = v + a/c``; the time to run
+    the segment's length comes by bisection. ``inf`` if the speed dies on the way.
+    """
+    length = math.hypot(dx, dy)
+    a = g * dy / length
+    k = v + a / c
+
+    def distance(t: float) -> float:
+        return k * -math.expm1(-c * t) / c - a * t / c
+
+    if a > 0:
+        high = math.log(k * c / a) / c  # the speed is zero there
+        if distance(high) < length:
+            return math.inf, 0.0
+    else:
+        high = 1.0
+        while distance(high) < length:
+            high *= 2
+    low = 0.0
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if distance(middle) < length else (low, middle)
+    t = 0.5 * (low + high)
+    return t, k * math.exp(-c * t) - a / c
+
+
+def test_strong_linear_drag_climbs_first_and_is_solved_in_the_time_form():
+    # paper data, r = 0.3 v: a horizontal path stops after 667 m, but climbing 390 m over the
+    # first 260 m sheds speed cheaply and the glide down reaches P1 (two segments: 253.7 s)
+    problem = bo.Problem.paper(drag="linear", c=0.3)
+    first, speed = _straight_segment(200.0, 260.0, 390.0, 9.81, 0.3)
+    second, _ = _straight_segment(speed, 1740.0, -390.0, 9.81, 0.3)
+    polyline = first + second
+    assert polyline == pytest.approx(253.7198537, rel=1e-8)
+    solution = bo.solve(problem, "collocation")
+    assert solution.success, solution.message
+    assert solution.stats["form"] == "time"
+    assert solution.stats["speed_limit_retries"] == [40]
+    assert solution.stats["error_estimate"] <= 1e-8
+    assert solution.final_time == pytest.approx(250.691468569, rel=1e-9)
+    assert solution.final_time < polyline
+    assert np.max(solution.y) > problem.y0 + 380  # it climbs first
+    shooting = bo.solve(problem, "multiple_shooting", form="time", intervals=60, accuracy=1e-3)
+    assert shooting.success, shooting.message
+    estimate = shooting.stats["error_estimate"]
+    assert estimate <= 1e-3
+    assert abs(shooting.final_time / solution.final_time - 1) <= estimate
