@@ -7,11 +7,10 @@ the re-simulated and the transcribed cost and end state estimates the discretiza
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.model.forms import FORMS, Form
 
@@ -28,7 +27,7 @@ def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
     return _interval_resimulator(form.name, form.time_model, tuple(roots))
 
 
-@lru_cache(maxsize=64)
+@bounded_cache
 def _interval_resimulator(form_name: str, model, roots: tuple[float, ...]) -> ca.Function:
     form = FORMS[form_name](model)
     roots = np.array(roots)
