@@ -110,6 +110,15 @@ def test_warm_start_reuses_primal_and_dual_values():
     assert warm.final_time == pytest.approx(cold.final_time, rel=CYCLOID_TIME_TOL)
 
 
+def test_a_multiple_shooting_solution_is_a_valid_initial_guess():
+    problem = paper_problem("linear", 0.01)
+    shooting = bo.solve(problem, "multiple_shooting")
+    started = bo.solve(problem, "collocation", initial_guess=shooting)
+    assert started.success, started.message
+    reference = bo.solve(problem, "collocation")
+    assert started.final_time == pytest.approx(reference.final_time, rel=FORMS_AGREE_TOL)
+
+
 @pytest.mark.parametrize(
     ("problem", "status"),
     [

@@ -110,6 +110,16 @@ class CollocationScheme:
 _BOUNDS_CACHE = 64
 
 
+def _scaled_of_form(solution: Solution | None, form: str) -> bool:
+    """Whether ``solution`` is a collocation solution of ``form`` (its scaled samples exist)."""
+    return (
+        solution is not None
+        and solution.warm_start is not None
+        and solution.warm_start.form == form
+        and "scaled" in solution.extras
+    )
+
+
 def _geometry(problem: Problem) -> tuple[float, ...]:
     """What the bounds and the frictionless guess depend on: end points, ``v0`` and ``g``."""
     return (problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
@@ -225,7 +235,7 @@ class CollocationTranscription(DirectTranscription):
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
         """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid
         (which depends on the geometry only: packed once per end points and mesh)."""
-        if coarse is not None and coarse.warm_start and coarse.warm_start.form == self.form.name:
+        if _scaled_of_form(coarse, self.form.name):
             scaled = coarse.extras["scaled"]
 
             def sample(tau):
