@@ -12,6 +12,8 @@ from references import (
     DIRECT_INDIRECT_LAMBDA,
     DIRECT_INDIRECT_PATH,
     DIRECT_INDIRECT_TIME,
+    NEAR_LIMIT_C,
+    NEAR_LIMIT_TIME,
     PAPER_CASES,
     paper_problem,
 )
@@ -239,12 +241,6 @@ def test_casadi_dumps_stay_hidden_unless_verbose(capsys):
     assert "Input 0" not in capsys.readouterr().err
     bo.solve(problem, "indirect", verbose=True)
     assert "Input 0" in capsys.readouterr().err
-
-
-#: Constant drag just below its energy limit on the paper's data (docs/model.md §7): the final
-#: speed is about 2 m/s; collocation's time converged to 1e-10 (``accuracy=1e-10``, 320
-#: intervals, error estimate 7.8e-12).
-NEAR_LIMIT_C, NEAR_LIMIT_TIME = 9.999, 19.622659590801597
 
 
 def test_near_the_constant_drag_limit_it_starts_from_collocation_on_finer_segments():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from references import BENCHMARK_TIME, PAPER_CASES, paper_problem
+from references import BENCHMARK_TIME, NEAR_LIMIT_C, NEAR_LIMIT_TIME, PAPER_CASES, paper_problem
 
 import brach_ocp as bo
 from brach_ocp.model.cycloid import solve_cycloid
@@ -140,3 +140,12 @@ def test_graph_form_refuses_a_start_from_rest():
 def test_bad_options_raise(options, error, match):
     with pytest.raises(error, match=match):
         shoot(paper_problem(), **options)
+
+
+def test_near_the_constant_drag_limit_the_mesh_is_refined_towards_the_slow_end():
+    problem = paper_problem("constant", NEAR_LIMIT_C)
+    solution = shoot(problem)
+    assert solution.success, solution.message
+    assert solution.final_time == pytest.approx(NEAR_LIMIT_TIME, rel=DEFAULT_ACCURACY)
+    widths = solution.warm_start.mesh
+    assert widths[-1] < widths[0]  # the speed falls to about 2 m/s at P1

@@ -25,6 +25,7 @@ from brach_ocp.methods.direct import (
     fixed_node_bounds,
     lagrange_matrix,
     multiplier_from_costate,
+    refined_mesh,
     refinement_ladder,
     resimulation_error,
 )
@@ -459,24 +460,3 @@ class Collocation:
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
         return refinement_ladder(problem, options, attempt, single_level=True)
-
-
-#: Share of the new intervals spread uniformly whatever the error indicator says.
-UNIFORM_SHARE = 0.2
-
-
-def refined_mesh(mesh: np.ndarray, indicator: np.ndarray, intervals: int, order: int) -> np.ndarray:
-    """A mesh of ``intervals`` widths that equidistributes the local error.
-
-    With a local error ``e_k ≈ C_k h_k^order`` on old interval ``k``, the interval density
-    ``C^(1/order)`` integrates to ``e_k^(1/order)`` over it; the new nodes split that integral
-    (plus a uniform share) evenly.
-    """
-    weight = np.maximum(indicator, 0.0) ** (1.0 / order)
-    total = weight.sum()
-    weight = (1 - UNIFORM_SHARE) * weight / total + UNIFORM_SHARE * mesh if total > 0 else mesh
-    nodes = np.concatenate([[0.0], np.cumsum(mesh)])
-    cumulative = np.concatenate([[0.0], np.cumsum(weight)])
-    new_nodes = np.interp(np.linspace(0, cumulative[-1], intervals + 1), cumulative, nodes)
-    new_nodes[0], new_nodes[-1] = 0.0, 1.0
-    return np.diff(new_nodes)

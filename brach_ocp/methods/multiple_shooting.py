@@ -1,20 +1,22 @@
 """Direct multiple shooting of either form: one CasADi integrator per interval, solved by Ipopt.
 
-The scaled interval ``τ ∈ [0, 1]`` is cut into ``N`` equal intervals. On interval ``k`` the
-states start from the node value ``X_k`` and are integrated over the interval-local time
-``s = (τ - τ_k) N ∈ [0, 1]`` (the DAE time ``t``), with the control either constant or linear
+The scaled interval ``τ ∈ [0, 1]`` is cut into ``N`` intervals of widths ``h_k`` (an NLP
+parameter, uniform on the first level). On interval ``k`` the states start from the node value
+``X_k`` and are integrated over the interval-local time ``s = (τ - τ_k) / h_k ∈ [0, 1]`` (the DAE
+time ``t``), with the control either constant or linear
 between its values at the nodes; the running cost (the flight-time integrand (16), scaled) is
 the integrator's quadrature. Continuity ``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its
 multipliers estimate the costates (docs/model.md §5: ``p_v = -λ v``).
 
 The solved control is re-simulated from the initial state (:mod:`resimulation`) to verify the
 path (``v > 0`` everywhere) and estimate the final-time error; the grid is doubled until the
-estimate meets ``accuracy``, as for collocation.
+estimate meets ``accuracy``, as for collocation, each finer level placing its intervals where the
+coarser one's per-interval re-simulation found the local error.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import casadi as ca
@@ -29,6 +31,7 @@ from brach_ocp.methods.direct import (
     check_direct_result,
     fixed_node_bounds,
     multiplier_from_costate,
+    refined_mesh,
     refinement_ladder,
     resimulation_error,
 )
@@ -97,14 +100,14 @@ class ShootingGrid:
 
 
 def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
-    """Flow of one interval: ``(x0 = X_k, p = [U knots, T, problem p]) -> (xf, qf)``.
+    """Flow of one interval: ``(x0 = X_k, p = [U knots, T, h, problem p]) -> (xf, qf)``.
 
     The DAE time ``s ∈ [0, 1]`` is the interval-local time; ``dX/ds = h dX/dτ`` and the
-    quadrature ``qf`` is the interval's share of the scaled cost ``J`` (16), ``h = 1/N``.
+    quadrature ``qf`` is the interval's share of the scaled cost ``J`` (16), ``h`` its width.
     The Runge-Kutta flow is built from plain operations (``simplify``) and expanded to SX, so
     that the NLP is one SX graph; CVODES stays a black box with its own sensitivities.
     """
-    h = 1.0 / grid.intervals
+    h = ca.SX.sym("h")
     knots = ca.SX.sym("U", len(grid.roots))
     states, clock = ca.SX.sym("X", form.n_states), ca.SX.sym("s")
     duration, parameters = ca.SX.sym("T"), form.model.parameters.symbol("p")
@@ -113,7 +116,7 @@ def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
     dae = {
         "x": states,
         "t": clock,
-        "p": ca.vertcat(knots, duration, parameters),
+        "p": ca.vertcat(knots, duration, h, parameters),
         "ode": h * rate,
         "quad": h * running,
     }
@@ -150,12 +153,14 @@ class MultipleShootingTranscription(DirectTranscription):
         controls = variables.add_expression("controls", symbol("controls", 1, n_knots))
         duration = variables.add_expression("duration", symbol("duration", 1, 1))
         parameters = symbol("p", len(form.model.parameters))
+        mesh = symbol("mesh", 1, n)
         self._flow = interval_integrator(form, grid).map(n)
-        ends, running = self._shoot(nodes, controls, duration, parameters)
+        ends, running = self._shoot(nodes, controls, duration, parameters, mesh)
         self.constraints = Layout()
         self.constraints.add_expression("continuity", nodes[:, 1:] - ends)
-        self._finish(ca.sum2(running), parameters, grid.tol, grid.max_iter)
-        self._resimulate = interval_resimulator(form, grid.roots).mapaccum(n)
+        self._finish(ca.sum2(running), ca.vertcat(parameters, mesh.T), grid.tol, grid.max_iter)
+        interval = interval_resimulator(form, grid.roots)
+        self._resimulate, self._local = interval.mapaccum(n), interval.map(n)
 
     def _knots(self, controls):
         """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""
@@ -163,22 +168,28 @@ class MultipleShootingTranscription(DirectTranscription):
             return controls
         return ca.vertcat(controls[:, :-1], controls[:, 1:])
 
-    def _shoot(self, nodes, controls, duration, parameters):
+    def _shoot(self, nodes, controls, duration, parameters, mesh):
         """End states and cost shares of all intervals (symbolic or numeric)."""
         n = self.grid.intervals
         inputs = ca.vertcat(
-            self._knots(controls), ca.repmat(duration, 1, n), ca.repmat(parameters, 1, n)
+            self._knots(controls),
+            ca.repmat(duration, 1, n),
+            ca.reshape(mesh, 1, n),
+            ca.repmat(parameters, 1, n),
         )
         result = self._flow(x0=nodes[:, :n], p=inputs)
         return result["xf"], result["qf"]
 
-    @property
-    def tau_controls(self) -> np.ndarray:
+    def tau_nodes(self, mesh: np.ndarray) -> np.ndarray:
+        """Scaled positions of the nodes of ``mesh``."""
+        nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+        nodes[-1] = 1.0
+        return nodes
+
+    def tau_controls(self, mesh: np.ndarray) -> np.ndarray:
         """Scaled positions of the control knots: the nodes, or the interval midpoints."""
-        n = self.grid.intervals
-        if self.grid.control == "linear":
-            return np.linspace(0, 1, n + 1)
-        return (np.arange(n) + 0.5) / n
+        nodes = self.tau_nodes(mesh)
+        return nodes if self.grid.control == "linear" else 0.5 * (nodes[:-1] + nodes[1:])
 
     def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Variable bounds, with the boundary conditions as fixed node values."""
@@ -193,40 +204,66 @@ class MultipleShootingTranscription(DirectTranscription):
         ]
         return self.variables.pack(sides[0]), self.variables.pack(sides[1])
 
-    def initial_guess(self, problem: Problem) -> np.ndarray:
-        """The frictionless cycloid at the nodes and control knots (one cycloid solve)."""
+    def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
+        """A start on ``mesh``: the ``coarse`` level interpolated, or the frictionless cycloid
+        at the nodes and control knots."""
         n = self.grid.intervals
-        tau = np.concatenate([np.linspace(0, 1, n + 1), self.tau_controls])
-        states, controls, duration = self.form.guess(problem, tau)
+        tau = np.concatenate([self.tau_nodes(mesh), self.tau_controls(mesh)])
+        if coarse is None:
+            states, controls, duration = self.form.guess(problem, tau)
+        else:
+            states, controls, duration = _coarse_transcription(self, coarse).sample(coarse, tau)
         blocks = {"nodes": states[:, : n + 1], "controls": controls[:, n + 1 :]}
         return self.variables.pack({**blocks, "duration": duration})
 
-    def solve(self, problem: Problem, method: str, warm: Solution | None) -> Solution:
-        """Solve for ``problem``, warm-started from ``warm`` (or its coarser level) when it came
-        from this grid."""
+    def sample(self, solution: Solution, tau: np.ndarray) -> tuple:
+        """Scaled states, controls and duration of ``solution`` (of this grid) at ``tau``."""
+        blocks = self.variables.unpack(solution.warm_start.w)
+        nodes, knots = (
+            self.tau_nodes(solution.warm_start.mesh),
+            self.tau_controls(solution.warm_start.mesh),
+        )
+        states = np.vstack([np.interp(tau, nodes, row) for row in blocks["nodes"]])
+        controls = np.interp(tau, knots, blocks["controls"][0])[None, :]
+        return states, controls, float(blocks["duration"][0, 0])
+
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
+    ) -> Solution:
+        """Solve for ``problem`` on ``mesh`` (uniform by default), warm-started from ``warm``
+        (or its coarser level) when it came from this grid, else from ``coarse`` or the cycloid."""
         unsupported = self.form.unsupported(problem)
         if unsupported:
             return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
+        parameters = np.concatenate([problem.parameters, mesh])
         lower, upper = self.bounds(problem)
         start = self.matching_start(warm)
         if start is not None:
-            result = self.run(problem, lower, upper, start.w, (start.lam_w, start.lam_g))
+            duals = (start.lam_w, start.lam_g)
+            result = self.run(problem, lower, upper, start.w, duals, parameters)
         else:
-            result = self.run(problem, lower, upper, self.initial_guess(problem))
-        return self._solution(problem, method, result)
+            guess = self.initial_guess(problem, mesh, coarse)
+            result = self.run(problem, lower, upper, guess, parameters=parameters)
+        return self._solution(problem, method, result, mesh)
 
     @property
     def key(self) -> tuple:
         """Identity of this transcription (form, model and grid)."""
         return ("multiple_shooting", self.form.name, self.form.time_model, self.grid)
 
-    def error_estimate(self, problem: Problem, result: NlpResult) -> tuple[float, float]:
+    def error_estimate(self, problem: Problem, result: NlpResult, mesh) -> tuple[float, float]:
         """Relative final-time error estimate and lowest re-simulated scaled speed.
 
         As for collocation: the cost mismatch of the re-simulated control plus the miss of the
         fixed end values, turned into time at the final speed.
         """
-        n = self.grid.intervals
         blocks = self.variables.unpack(result.w)
         end, pieces, lowest = (
             np.array(value)
@@ -235,24 +272,38 @@ class MultipleShootingTranscription(DirectTranscription):
                 np.array(self._knots(ca.DM(blocks["controls"]))),
                 blocks["duration"],
                 problem.parameters,
-                np.full(n, 1.0 / n),
+                mesh,
             )
         )
         estimate = resimulation_error(self.form, problem, result.cost, end[:, -1], pieces.sum())
         return estimate, float(lowest.min())
 
-    def _solution(self, problem: Problem, method: str, result: NlpResult) -> Solution:
+    def error_indicator(self, solution: Solution) -> np.ndarray:
+        """Local error per interval, to refine the mesh: each interval re-simulated from its own
+        start node by the fine RK4, its largest miss of the end node."""
+        n = self.grid.intervals
+        blocks = self.variables.unpack(solution.warm_start.w)
+        local_end, _, _ = self._local(
+            blocks["nodes"][:, :n],
+            np.array(self._knots(ca.DM(blocks["controls"]))),
+            blocks["duration"],
+            solution.problem.parameters,
+            solution.warm_start.mesh,
+        )
+        return np.max(np.abs(np.array(local_end) - blocks["nodes"][:, 1:]), axis=0)
+
+    def _solution(self, problem: Problem, method: str, result: NlpResult, mesh) -> Solution:
         if not result.stats["solver_success"]:
             message = f"Ipopt failed: {result.stats['return_status']}"
             return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
         blocks = self.variables.unpack(result.w)
         free_speeds = blocks["nodes"][-1, 1:]  # the fixed initial speed may be v0 = 0
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
-        estimate, lowest = self.error_estimate(problem, result)
+        estimate, lowest = self.error_estimate(problem, result, mesh)
         if status is Status.SOLVED and not lowest > 0:
             status = Status.VERIFICATION_FAILED
             message = "re-simulating the solved control, the speed reaches zero on the path"
-        samples = self._samples(problem, blocks)
+        samples = self._samples(problem, blocks, mesh)
         samples["lam"] = self._multiplier(problem, result, samples["v"])
         grid = self.grid
         return Solution(
@@ -270,23 +321,25 @@ class MultipleShootingTranscription(DirectTranscription):
                 "steps": grid.steps if grid.integrator == "rk" else None,
                 "control": grid.control,
             },
-            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, self.form.name),
+            warm_start=WarmStart(
+                self.key, result.w, result.lam_w, result.lam_g, self.form.name, mesh
+            ),
             **samples,
         )
 
-    def _samples(self, problem: Problem, blocks) -> dict[str, np.ndarray]:
+    def _samples(self, problem: Problem, blocks, mesh) -> dict[str, np.ndarray]:
         """Physical samples at the nodes; ``t`` from the interval quadratures in the graph form.
 
         With constant control, the slope at a node is that of the interval starting there.
         """
-        tau = np.linspace(0, 1, self.grid.intervals + 1)
+        tau = self.tau_nodes(mesh)
         duration = float(blocks["duration"][0, 0])
         controls = node_controls = blocks["controls"]
         if self.grid.control == "constant":
             node_controls = np.hstack([controls, controls[:, -1:]])
         physical = self.form.unscale(problem, tau, blocks["nodes"], node_controls, duration)
         if "t" not in physical:
-            shares = self._shoot(blocks["nodes"], controls, duration, problem.parameters)[1]
+            shares = self._shoot(blocks["nodes"], controls, duration, problem.parameters, mesh)[1]
             times = np.array(shares).ravel() * self.form.time_scale(problem)
             physical["t"] = np.concatenate([[0.0], np.cumsum(times)])
         physical.pop("theta", None)
@@ -328,12 +381,32 @@ class MultipleShooting:
     ) -> Solution:
         """Solve on grids doubled until the final time meets ``options.accuracy``.
 
-        See :func:`~brach_ocp.methods.direct.refinement_ladder` (uniform grids here).
+        See :func:`~brach_ocp.methods.direct.refinement_ladder`; each finer level places its
+        intervals where the coarser level's per-interval re-simulation found the local error,
+        and starts from that level.
         """
 
         def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
             grid = ShootingGrid.of(options, form, intervals)
             transcription = multiple_shooting_transcription(problem.time_model, grid)
-            return transcription.solve(problem, self.name, initial_guess)
+            mesh, warm = None, transcription.matching_start(initial_guess)
+            if warm is not None:  # a sweep keeps the mesh of its neighbour
+                mesh = warm.mesh
+            elif coarse is not None:
+                indicator = _coarse_transcription(transcription, coarse).error_indicator(coarse)
+                mesh = refined_mesh(coarse.warm_start.mesh, indicator, intervals, ERROR_ORDER)
+            return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
         return refinement_ladder(problem, options, attempt)
+
+
+#: Order in ``h`` of the local error the mesh refinement equidistributes (RK4: ``h⁵``).
+ERROR_ORDER = 5
+
+
+def _coarse_transcription(
+    transcription: MultipleShootingTranscription, coarse: Solution
+) -> MultipleShootingTranscription:
+    """The transcription that solved ``coarse``: that of ``transcription`` on fewer intervals."""
+    grid = replace(transcription.grid, intervals=len(coarse.warm_start.mesh))
+    return multiple_shooting_transcription(transcription.form.time_model, grid)
