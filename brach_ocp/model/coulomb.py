@@ -12,10 +12,10 @@ params={"mu": ...})``).
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import casadi as ca
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.families import ModelFamily, register_model
@@ -29,7 +29,7 @@ COULOMB_PARAMETERS = NamedLayout(
 )
 
 
-@cache
+@bounded_cache
 def coulomb_model(law: DragLaw) -> OptimalControlModel:
     """The time form of the glide with Coulomb friction and drag ``law``, built once per law.
 

@@ -17,10 +17,9 @@ constant.
 
 from __future__ import annotations
 
-from functools import cache
-
 import casadi as ca
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.model.glide import graph_model
 from brach_ocp.model.ocp import OptimalControlModel
 
@@ -46,7 +45,7 @@ def _paper_variables(time_model: OptimalControlModel) -> dict[str, ca.SX]:
     }  # fmt: skip
 
 
-@cache
+@bounded_cache
 def euler_lagrange(model: OptimalControlModel) -> ca.Function:
     """System (24): ``(z, p) -> (z', dt/dx)`` with ``z = (y, y', v, λ)``.
 
@@ -65,7 +64,7 @@ def euler_lagrange(model: OptimalControlModel) -> ca.Function:
     )
 
 
-@cache
+@bounded_cache
 def first_integrals(model: OptimalControlModel) -> ca.Function:
     """The paper's ``C = -p_y`` and ``H = -ℋ`` along an extremal: ``(z, p) -> (C, H)``.
 

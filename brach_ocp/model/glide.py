@@ -8,10 +8,9 @@ slope ``y' = tan θ`` as control (docs/model.md §3).
 
 from __future__ import annotations
 
-from functools import cache
-
 import casadi as ca
 
+from brach_ocp.cache import bounded_cache
 from brach_ocp.model.drag import DragLaw
 from brach_ocp.model.families import ModelFamily, register_model
 from brach_ocp.model.ocp import NamedLayout, OptimalControlModel, Quantity
@@ -78,7 +77,7 @@ def slope_direction(slope) -> dict:
     return {"theta": ca.atan(slope), "cos_theta": 1 / s, "sin_theta": slope / s}
 
 
-@cache
+@bounded_cache
 def glide_model(law: DragLaw) -> OptimalControlModel:
     """The time form of the glide with drag ``law``, built once per law.
 
@@ -106,7 +105,7 @@ def glide_model(law: DragLaw) -> OptimalControlModel:
     )
 
 
-@cache
+@bounded_cache
 def graph_model(model: OptimalControlModel) -> OptimalControlModel:
     """The graph form of a glide-family ``model``: in ``x``, control ``y' = tan θ`` (16)."""
     return model.change_independent(
