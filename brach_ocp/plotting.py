@@ -157,11 +157,16 @@ def build_figure(folder: str | Path, job: tuple[str, str | None]):
     matplotlib.figure.Figure
         The figure, laid out (texts placed as they will be saved).
     """
+    from matplotlib.layout_engine import TightLayoutEngine
+
     plt = _Figures()
     kind, law = job
     figure = _BUILDERS[kind](plt, StudyData(ResultsFolder(folder)), law)
+    # what Figure.tight_layout computes, without leaving a placeholder layout engine on the
+    # figure: with one, every savefig draws the figure an extra time before saving it
+    layout = TightLayoutEngine(pad=0.4)
     for _ in range(2):  # the steps after layout change labels, and so the layout
-        figure.tight_layout(pad=0.4)
+        layout.execute(figure)
         plt.finish()
     return figure
 
