@@ -18,6 +18,8 @@ never touch the caller's backend.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import uuid
 from collections.abc import Callable, Sequence
@@ -73,12 +75,34 @@ _PREFIXES = ((1.0, "m"), (1e3, "mm"), (1e6, "µm"), (1e9, "nm"))
 _INFEASIBLE = ("infeasible_energy", "infeasible_drag")
 
 
-class StudyData:
-    """A results folder as the figures see it: rows, config, and trajectories on demand."""
+#: The fields of a summary row that a figure's digest covers (:func:`figure_digest`): what
+#: the figures read, and the wall time, which changes whenever a case is solved again.
+DIGEST_FIELDS = (
+    "case",
+    "drag",
+    "c",
+    "method",
+    "status",
+    "success",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "wall_time",
+)
 
-    def __init__(self, folder: ResultsFolder) -> None:
+
+class StudyData:
+    """A results folder as the figures see it: rows, config, and trajectories on demand.
+
+    ``rows`` are the summary rows to draw (``summary.csv`` if not given): the rows of the
+    finished cases, as stored in ``cases/``, serve as well, since the figures read none of
+    the agreement columns the summary adds.
+    """
+
+    def __init__(self, folder: ResultsFolder, rows: list[dict[str, Any]] | None = None) -> None:
         self.folder = folder
-        self.rows = folder.read_summary()
+        self.rows = folder.read_summary() if rows is None else rows
         config = folder.resolved_config()
         self.problem = config["problem"]
         self.methods = list(config["methods"])
@@ -123,9 +147,14 @@ class StudyData:
         return Problem(**self.problem)
 
 
-def figure_jobs(folder: ResultsFolder, figures: Sequence[str]) -> list[tuple[str, str | None]]:
-    """The ``(figure, law)`` drawings a results folder supports, for the figures asked."""
-    data = StudyData(folder)
+def figure_jobs(
+    folder: ResultsFolder, figures: Sequence[str], rows: list[dict[str, Any]] | None = None
+) -> list[tuple[str, str | None]]:
+    """The ``(figure, law)`` drawings a results folder supports, for the figures asked.
+
+    ``rows`` are the rows to draw, as for :class:`StudyData`.
+    """
+    data = StudyData(folder, rows)
     jobs: list[tuple[str, str | None]] = []
     for kind in figures:
         if kind == "trends":
@@ -140,7 +169,9 @@ def figure_jobs(folder: ResultsFolder, figures: Sequence[str]) -> list[tuple[str
     return jobs
 
 
-def build_figure(folder: str | Path, job: tuple[str, str | None]):
+def build_figure(
+    folder: str | Path, job: tuple[str, str | None], rows: list[dict[str, Any]] | None = None
+):
     """One job of :func:`figure_jobs` as a laid-out figure, not saved.
 
     Call it inside ``matplotlib.rc_context(STYLE)`` for the saved look.
@@ -151,6 +182,8 @@ def build_figure(folder: str | Path, job: tuple[str, str | None]):
         A finished results folder.
     job : tuple of (str, str or None)
         The figure kind and drag law, as :func:`figure_jobs` gives them.
+    rows : list of dict, optional
+        The rows to draw, as for :class:`StudyData` (default: ``summary.csv``).
 
     Returns
     -------
@@ -161,7 +194,7 @@ def build_figure(folder: str | Path, job: tuple[str, str | None]):
 
     plt = _Figures()
     kind, law = job
-    figure = _BUILDERS[kind](plt, StudyData(ResultsFolder(folder)), law)
+    figure = _BUILDERS[kind](plt, StudyData(ResultsFolder(folder), rows), law)
     # what Figure.tight_layout computes, without leaving a placeholder layout engine on the
     # figure: with one, every savefig draws the figure an extra time before saving it
     layout = TightLayoutEngine(pad=0.4)
@@ -171,16 +204,76 @@ def build_figure(folder: str | Path, job: tuple[str, str | None]):
     return figure
 
 
-def draw_figure(folder: str | Path, job: tuple[str, str | None]) -> list[Path]:
-    """Draw one job of :func:`figure_jobs`; returns the PNG and PDF paths."""
+def figure_name(job: tuple[str, str | None]) -> str:
+    """The file stem of a job of :func:`figure_jobs`: ``trends``, ``paths_linear``, ..."""
+    kind, law = job
+    return kind if law is None else f"{kind}_{law}"
+
+
+def figure_paths(folder: ResultsFolder, job: tuple[str, str | None]) -> list[Path]:
+    """The PNG and PDF files of a job of :func:`figure_jobs`."""
+    name = figure_name(job)
+    return [folder.figures / f"{name}.png", folder.figures / f"{name}.pdf"]
+
+
+def figure_digest(
+    folder: ResultsFolder, job: tuple[str, str | None], rows: list[dict[str, Any]]
+) -> str:
+    """SHA-256 of what a figure is drawn from: equal digests, equal figures.
+
+    Parameters
+    ----------
+    folder : ResultsFolder
+        The results folder; its ``config.resolved.yaml`` is covered.
+    job : tuple of (str, str or None)
+        The figure, as :func:`figure_jobs` gives it.
+    rows : list of dict
+        The rows drawn (from ``summary.csv`` or ``cases/``: the same digest either way). Of a
+        figure of one law, only that law's rows are covered, and of each row the
+        :data:`DIGEST_FIELDS`; the trajectories are not read: a trajectory is written only
+        with its row, whose wall time is new at every solve.
+
+    Returns
+    -------
+    str
+        The hex digest, which also covers this module's source and matplotlib's version.
+    """
+    import matplotlib
+
+    kind, law = job
+    shown = [row for row in rows if law is None or row["drag"] == law]
+    cells = sorted([_digest_cell(row.get(key)) for key in DIGEST_FIELDS] for row in shown)
+    digest = hashlib.sha256(json.dumps([kind, law, cells, matplotlib.__version__]).encode())
+    digest.update(folder.config_yaml.read_bytes())
+    digest.update(Path(__file__).read_bytes())
+    return digest.hexdigest()
+
+
+def _digest_cell(value: Any) -> str:
+    """A row's value as the same text whether it was read from JSON or from CSV."""
+    if isinstance(value, (bool, str)):
+        return str(value)
+    if value is None:
+        return repr(math.nan)
+    return repr(float(value))
+
+
+def draw_figure(
+    folder: str | Path, job: tuple[str, str | None], rows: list[dict[str, Any]] | None = None
+) -> list[Path]:
+    """Draw one job of :func:`figure_jobs` from ``rows`` (as for :class:`StudyData`).
+
+    Returns
+    -------
+    list of Path
+        The PNG and PDF files written.
+    """
     import matplotlib
 
     results = ResultsFolder(folder)
-    kind, law = job
     with matplotlib.rc_context(STYLE):
-        figure = build_figure(folder, job)
-        name = kind if law is None else f"{kind}_{law}"
-        paths = [results.figures / f"{name}.png", results.figures / f"{name}.pdf"]
+        figure = build_figure(folder, job, rows)
+        paths = figure_paths(results, job)
         results.figures.mkdir(parents=True, exist_ok=True)
         for path in paths:
             temporary = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:16]}.tmp{path.suffix}")

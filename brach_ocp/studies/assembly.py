@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -54,25 +55,136 @@ def _track(config: StudyConfig, folder: ResultsFolder, row: dict[str, Any]) -> T
     )
 
 
-def _draw_job(folder: Path, job: tuple[str, str | None], send: Callable[[Any], bool]) -> None:
-    """Worker side of :func:`draw`: draw one figure job and send it with its paths."""
+#: A figure job: the figure kind and its drag law (None for the figures of every law).
+FigureJob = tuple[str, str | None]
+
+
+def draw_job(
+    folder: Path,
+    job: FigureJob,
+    rows: list[dict[str, Any]] | None,
+    send: Callable[[Any], bool],
+) -> None:
+    """Worker side of drawing: draw one figure job and send it back with its paths."""
     from brach_ocp.plotting import draw_figure
 
-    send((job, draw_figure(folder, job)))
+    send((job, draw_figure(folder, job, rows)))
 
 
-def draw(folder: ResultsFolder, figures: Sequence[str], workers: int) -> list[Path]:
-    """Draw the figures of a results folder, in parallel on ``workers`` processes."""
+class Figures:
+    """The figures of a run: which are drawn already, which to draw, and when they can be.
+
+    A figure of one drag law can be drawn as soon as every case of that law is finished, the
+    others (``trends``, ``paths_all``) once every case is. A figure is not drawn again while
+    its digest (:func:`~brach_ocp.plotting.figure_digest`) is the one ``figures.json``
+    records and both its files exist: a run that solved nothing redraws nothing.
+
+    Parameters
+    ----------
+    folder : ResultsFolder
+        The results folder.
+    names : sequence of str
+        The figures of the config.
+    cases : list of Case
+        Every case of the study.
+    finished : set of str
+        The ids of the cases finished before this run.
+    """
+
+    def __init__(
+        self, folder: ResultsFolder, names: Sequence[str], cases: list[Case], finished: set[str]
+    ) -> None:
+        self.folder, self.names = folder, list(names)
+        self.ids = [case.id for case in cases]
+        self.laws = list(dict.fromkeys(case.drag for case in cases))
+        self.left = Counter(case.drag for case in cases if case.id not in finished)
+        self.recorded = folder.figure_digests()
+        self.digests: dict[str, str] = {}  # file stem to digest, of drawings started or kept
+
+    @property
+    def complete(self) -> bool:
+        """True when every case is finished (all figures can be drawn)."""
+        return not +self.left
+
+    def ready(self, law: str | None = None) -> list[tuple[FigureJob, list[dict[str, Any]]]]:
+        """The drawings that can start now that a case of ``law`` finished (None: none did).
+
+        Returns the jobs with the rows to draw them from; each job is given once.
+        """
+        if law is not None:
+            self.left[law] -= 1
+        if not self.names or (law is not None and self.left[law] > 0):
+            return []
+        from brach_ocp.plotting import figure_jobs
+
+        rows = self.folder.case_rows(self.ids)
+        laws = {name for name in self.laws if self.left[name] <= 0}
+        jobs = figure_jobs(self.folder, self.names, rows)
+        ready = [job for job in jobs if job[1] in laws or (job[1] is None and self.complete)]
+        return [(job, rows) for job in self.pending(ready, rows)]
+
+    def pending(self, jobs: Sequence[FigureJob], rows: list[dict[str, Any]]) -> list[FigureJob]:
+        """Those of ``jobs`` neither drawn already from ``rows`` nor started in this run."""
+        from brach_ocp.plotting import figure_digest, figure_name, figure_paths
+
+        todo = []
+        for job in jobs:
+            name, digest = figure_name(job), figure_digest(self.folder, job, rows)
+            if self.digests.get(name) == digest:
+                continue
+            self.digests[name] = digest
+            present = all(path.exists() for path in figure_paths(self.folder, job))
+            if not (present and self.recorded.get(name) == digest):
+                todo.append(job)
+        return todo
+
+    def drawn(self, job: FigureJob) -> None:
+        """Record in ``figures.json`` that ``job`` is drawn."""
+        from brach_ocp.plotting import figure_name
+
+        name = figure_name(job)
+        self.recorded[name] = self.digests[name]
+        self.folder.record_figures({name: self.digests[name]})
+
+
+def draw(
+    folder: ResultsFolder, figures: Sequence[str], workers: int, kept: Figures | None = None
+) -> list[Path]:
+    """Draw the figures of a results folder from its summary, on ``workers`` processes.
+
+    Parameters
+    ----------
+    folder : ResultsFolder
+        A results folder with its ``summary.csv``.
+    figures : sequence of str
+        The figures to draw.
+    workers : int
+        Processes drawing (1: here).
+    kept : Figures, optional
+        The figures of the run: those it has drawn from the same data are not drawn again.
+        Without it every figure is drawn.
+
+    Returns
+    -------
+    list of Path
+        The PNG and PDF files of every figure, drawn now or kept.
+    """
     if not figures:
         return []
-    from brach_ocp.plotting import draw_figure, figure_jobs
+    from brach_ocp.plotting import draw_figure, figure_jobs, figure_paths
 
-    jobs = figure_jobs(folder, figures)
-    if workers > 1 and len(jobs) > 1:
-        work = [(_draw_job, (folder.path, job)) for job in jobs]
-        with WorkerPool(min(workers, len(jobs)), work) as pool:
-            drawn = dict(pool.items())
-        done = [drawn[job] for job in jobs]
+    rows = folder.read_summary()
+    jobs = figure_jobs(folder, figures, rows)
+    todo = kept.pending(jobs, rows) if kept is not None else jobs
+    if workers > 1 and len(todo) > 1:
+        work = [(draw_job, (folder.path, job, rows)) for job in todo]
+        with WorkerPool(min(workers, len(todo)), work) as pool:
+            for job, _ in pool.items():
+                if kept is not None:
+                    kept.drawn(job)
     else:
-        done = [draw_figure(folder.path, job) for job in jobs]
-    return [path for paths in done for path in paths]
+        for job in todo:
+            draw_figure(folder.path, job, rows)
+            if kept is not None:
+                kept.drawn(job)
+    return [path for job in jobs for path in figure_paths(folder, job)]

@@ -3,7 +3,8 @@
 * serial: in this process;
 * process pool (``workers > 1``): whole blocks go to worker processes
   (:class:`~brach_ocp.studies.pool.WorkerPool`), which keep their built solvers (cached per
-  process) from block to block and stream each finished case back;
+  process) from block to block and stream each finished case back; the same workers draw
+  each figure as soon as the cases it shows are finished (while the others are solved);
 * Dask (``dask="local"`` or a scheduler address): one task per case, chained on the previous
   case of its block, so the warm start travels with the task graph.
 
@@ -16,6 +17,7 @@ import logging
 from collections.abc import Sequence
 from typing import Any
 
+from brach_ocp.studies.assembly import Figures, draw_job
 from brach_ocp.studies.plan import Task
 from brach_ocp.studies.pool import WorkerPool
 from brach_ocp.studies.results import StudyError
@@ -43,17 +45,35 @@ def run_serial(tasks: Sequence[Task], emit: Emit) -> None:
             return
 
 
-def run_pool(tasks: Sequence[Task], emit: Emit, workers: int) -> None:
+def run_pool(
+    tasks: Sequence[Task], emit: Emit, workers: int, figures: Figures | None = None
+) -> None:
     """Run the blocks on ``workers`` processes; outcomes are emitted here as they arrive.
 
-    After ``emit`` returns False the workers stop after their current case; the cases still
-    arriving are emitted too. An interrupt terminates the workers at once.
+    With ``figures``, each figure is drawn by the same workers once its cases are finished,
+    after the blocks already queued. After ``emit`` returns False the workers stop after
+    their current case; the cases still arriving are emitted too. An interrupt terminates
+    the workers at once.
     """
     jobs = [(run_block, (cases, warm)) for cases, warm in tasks]
-    with WorkerPool(min(workers, len(jobs)), jobs) as pool:
-        for outcome in pool.items():
-            if not emit(outcome):
+    count = workers if figures is not None else min(workers, len(jobs))
+    with WorkerPool(count, jobs, sealed=figures is None) as pool:
+
+        def draw(ready: list) -> None:
+            for job, rows in ready:
+                pool.submit(draw_job, (figures.folder.path, job, rows))
+            if figures.complete:
+                pool.seal()
+
+        if figures is not None:
+            draw(figures.ready())
+        for item in pool.items():
+            if not isinstance(item, Outcome):
+                figures.drawn(item[0])
+            elif not emit(item):
                 pool.request_stop()
+            elif figures is not None:
+                draw(figures.ready(item.row["drag"]))
 
 
 def dask_client(address: str, workers: int) -> tuple[Any, Any]:
@@ -118,13 +138,17 @@ class Executor:
             self.client, self.cluster = dask_client(dask, workers)
         self.mode = f"Dask {dask}" if dask else "serial"
 
-    def run(self, tasks: Sequence[Task], emit: Emit) -> None:
-        """Run ``tasks``, emitting each finished case here."""
+    def run(self, tasks: Sequence[Task], emit: Emit, figures: Figures | None = None) -> None:
+        """Run ``tasks``, emitting each finished case here.
+
+        On a process pool the workers also draw ``figures`` as their cases finish;
+        elsewhere they are left to draw after the solving.
+        """
         if self.client is not None:
             run_dask(self.client, tasks, emit)
         elif self.workers > 1 and len(tasks) > 1:
             self.mode = f"{self.workers} worker processes"
-            run_pool(tasks, emit, self.workers)
+            run_pool(tasks, emit, self.workers, figures)
         else:
             run_serial(tasks, emit)
 

@@ -82,19 +82,24 @@ def _worker(jobs: Any, results: Any, stop: Any, lifeline: Any) -> None:
 class WorkerPool:
     """``count`` worker processes running ``jobs``; iterate :meth:`items` for their results.
 
+    Jobs run in the order given, each on the first worker free. With ``sealed=False`` more
+    jobs may be added by :meth:`submit` while iterating :meth:`items` (the workers wait for
+    them) until :meth:`seal` says there are no more; a job added in reply to an item keeps
+    :meth:`items` going.
+
     Use it as a context manager: leaving the block normally lets the workers finish their
     last job; leaving it by an exception (an interrupt, a failed worker) terminates them.
     """
 
-    def __init__(self, count: int, jobs: Sequence[Job]) -> None:
+    def __init__(self, count: int, jobs: Sequence[Job], sealed: bool = True) -> None:
         context = pool_context()
         self.jobs, self.results, self.stop = context.Queue(), context.Queue(), context.Event()
         reader, self.lifeline = context.Pipe(duplex=False)
-        for index, (function, args) in enumerate(jobs):
-            self.jobs.put((index, function, args))
-        for _ in range(count):
-            self.jobs.put(None)
-        self.open = set(range(len(jobs)))
+        self.count, self.open, self.submitted, self.sealed = count, set(), 0, False
+        for function, args in jobs:
+            self.submit(function, args)
+        if sealed:
+            self.seal()
         self.processes = [
             context.Process(
                 target=_worker, args=(self.jobs, self.results, self.stop, reader), daemon=True
@@ -113,9 +118,23 @@ class WorkerPool:
     def __exit__(self, kind: type[BaseException] | None, *rest: Any) -> None:
         self.close(clean=kind is None)
 
+    def submit(self, function: Callable[..., None], args: tuple[Any, ...]) -> None:
+        """Add the job ``function(*args, send)`` after those already given."""
+        self.jobs.put((self.submitted, function, args))
+        self.open.add(self.submitted)
+        self.submitted += 1
+
+    def seal(self) -> None:
+        """No more jobs: each worker exits after the jobs given so far."""
+        if not self.sealed:
+            self.sealed = True
+            for _ in range(self.count):
+                self.jobs.put(None)
+
     def request_stop(self) -> None:
         """Ask the workers to stop after the item they are on."""
         self.stop.set()
+        self.seal()  # wakes the workers waiting for a job
 
     def items(self) -> Iterator[Any]:
         """Every item sent, as it arrives, until all jobs are done or the workers stopped.
@@ -152,6 +171,7 @@ class WorkerPool:
 
     def close(self, clean: bool) -> None:
         """End the workers: wait for them if ``clean``, else terminate, then kill stragglers."""
+        self.seal()
         for process in self.processes:
             if clean:
                 process.join(GRACE_SECONDS)

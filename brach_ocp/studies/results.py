@@ -11,6 +11,8 @@ Layout::
     <folder>/trajectories/<case>.csv  x, y, slope, v, t[, lam]: numpy, pandas, spreadsheets
     <folder>/summary.csv            every row plus the agreement metrics, assembled at the end
     <folder>/figures/*.png, *.pdf   and <folder>/report.md
+    <folder>/figures.json           the digest of the data behind each figure (not redrawn
+                                    while it holds)
 
 Every file is written to a temporary name and renamed into place (``os.replace``), so a run
 that is killed leaves complete files or none. A case counts as finished when its ``.json``
@@ -54,7 +56,14 @@ _FLOAT = (
     "wall_time",
     "first_integral_drift",
 )
-_FILES = ("run.json", "config.resolved.yaml", "versions.json", "summary.csv", "report.md")
+_FILES = (
+    "run.json",
+    "config.resolved.yaml",
+    "versions.json",
+    "summary.csv",
+    "report.md",
+    "figures.json",
+)
 _FOLDERS = ("cases", "trajectories", "figures")
 #: The lock file of a results folder.
 LOCK_NAME = ".lock"
@@ -113,6 +122,7 @@ class ResultsFolder:
         self.run_json = self.path / "run.json"
         self.config_yaml = self.path / "config.resolved.yaml"
         self.versions_json = self.path / "versions.json"
+        self.figures_json = self.path / "figures.json"
         self._written: dict[str, dict[str, Any]] = {}  # rows this process wrote (no re-read)
 
     # -- preparing a run -------------------------------------------------------------------
@@ -200,7 +210,11 @@ class ResultsFolder:
             self.clear()
         for folder in (self.path, self.cases, self.trajectories, self.figures):
             folder.mkdir(parents=True, exist_ok=True)
-        for stale in [*self.cases.glob(".*.tmp"), *self.trajectories.glob(".*.tmp")]:
+        for stale in [
+            *self.cases.glob(".*.tmp"),
+            *self.trajectories.glob(".*.tmp"),
+            *self.figures.glob(".*.tmp.*"),
+        ]:
             stale.unlink()
         atomic_write(
             self.run_json, json.dumps({"config_hash": digest, "config_file": source}, indent=2)
@@ -318,6 +332,20 @@ class ResultsFolder:
                 f"{self.path}: no summary.csv here; is it a finished brach-ocp results folder?"
             ) from None
         return [_typed(row) for row in csv.DictReader(io.StringIO(text))]
+
+    # -- figures -----------------------------------------------------------------------------
+    def figure_digests(self) -> dict[str, str]:
+        """The digest of the data each figure was drawn from, by file stem (none if unknown)."""
+        try:
+            stored = json.loads(self.figures_json.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+        return stored if isinstance(stored, dict) else {}
+
+    def record_figures(self, digests: Mapping[str, str]) -> None:
+        """Add the digests of figures just drawn (file stem to digest) to ``figures.json``."""
+        stored = {**self.figure_digests(), **digests}
+        atomic_write(self.figures_json, json.dumps(stored, indent=2, sort_keys=True) + "\n")
 
     def resolved_config(self) -> dict[str, Any]:
         """The stored ``config.resolved.yaml``.

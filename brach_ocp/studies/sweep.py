@@ -7,9 +7,12 @@ warm-started blocks), :mod:`~brach_ocp.studies.solving` (one case, one block),
 :mod:`~brach_ocp.studies.progress`. This module runs them in order and holds the results
 folder's lock meanwhile.
 
-Only this process writes to the results folder, one case at a time, as each one finishes. A
-run stopped by SIGINT or SIGTERM (:mod:`~brach_ocp.studies.signals`) keeps every case
-written so far and raises :class:`~brach_ocp.studies.signals.Interrupted`.
+Only this process writes to the results folder, one case at a time, as each one finishes
+(the workers of a pool write only figures). On a pool, each figure is drawn as soon as its
+cases are finished, while the others are solved; a figure drawn from the same data before
+is not drawn again (:class:`~brach_ocp.studies.assembly.Figures`). A run stopped by SIGINT
+or SIGTERM (:mod:`~brach_ocp.studies.signals`) keeps every case written so far and raises
+:class:`~brach_ocp.studies.signals.Interrupted`.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from brach_ocp.studies import signals
-from brach_ocp.studies.assembly import assemble, draw
+from brach_ocp.studies.assembly import Figures, assemble, draw
 from brach_ocp.studies.config import StudyConfig
 from brach_ocp.studies.executors import Executor
 from brach_ocp.studies.plan import Case, Task, pending_tasks, plan
@@ -36,8 +39,10 @@ __all__ = ["RunReport", "WorkerError", "run_study"]
 class RunReport:
     """What a run did: counts, failures, timings, and where the results are.
 
-    ``solve_time`` is the seconds spent solving (and writing the cases), ``draw_time`` the
-    seconds spent assembling the summary, drawing the figures and writing the report.
+    ``solve_time`` is the seconds spent solving (and writing the cases) up to the last case,
+    ``draw_time`` the seconds after it: assembling the summary, drawing the figures not drawn
+    meanwhile and writing the report. ``solved_at`` is the :func:`time.perf_counter` reading
+    when the last case was written (when the solving ended, if none was).
     """
 
     folder: Path
@@ -50,6 +55,7 @@ class RunReport:
     solve_time: float
     mode: str
     draw_time: float = 0.0
+    solved_at: float = 0.0
     figures: list[Path] = field(default_factory=list)
 
     def paragraph(self) -> str:
@@ -144,9 +150,11 @@ def run_study(
         try:
             with folder.locked():
                 folder.check(config.digest, resume, force, locked=True)  # again, under the lock
-                report = _solve(config, folder, blocks, executor, resume, progress, max_cases)
+                report, figures = _solve(
+                    config, folder, blocks, executor, resume, progress, max_cases
+                )
                 if report.complete:
-                    _finish(config, folder, blocks, report, workers, progress)
+                    _finish(config, folder, blocks, report, workers, progress, figures)
         finally:
             executor.close()
     return report
@@ -160,16 +168,22 @@ def _solve(
     resume: bool,
     progress: str,
     max_cases: int | None,
-) -> RunReport:
-    """Prepare the folder and solve the cases not finished yet."""
+) -> tuple[RunReport, Figures]:
+    """Prepare the folder and solve the cases not finished yet; the figures to draw.
+
+    On a process pool, the figures whose cases are all finished are drawn meanwhile.
+    """
     clock = time.perf_counter()
     if resume and folder.stored_digest() == config.digest:
         folder.verify_cases({case.id: case.digest for block in blocks for case in block})
     folder.start(config.resolved(), config.digest, config.source, resume)
-    tasks = pending_tasks(blocks, folder.finished() if resume else set(), folder)
-    report = _execute(config, folder, blocks, tasks, executor, progress, max_cases)
-    report.solve_time = time.perf_counter() - clock
-    return report
+    finished = folder.finished() if resume else set()
+    tasks = pending_tasks(blocks, finished, folder)
+    cases = [case for block in blocks for case in block]
+    figures = Figures(folder, config.figures, cases, finished)
+    report = _execute(config, folder, blocks, tasks, executor, progress, max_cases, figures)
+    report.solve_time = report.solved_at - clock
+    return report, figures
 
 
 def _finish(
@@ -179,19 +193,19 @@ def _finish(
     report: RunReport,
     workers: int,
     progress: str,
+    figures: Figures,
 ) -> None:
-    """Write the summary, draw the figures and write the report of a complete run."""
+    """Write the summary, draw the figures not drawn yet and write the report of a complete run."""
     from brach_ocp.studies.report import write_report
 
-    clock = time.perf_counter()
     if config.figures:
         note(progress, f"solving done; drawing the figures ({', '.join(config.figures)})")
     rows = assemble(config, folder, [case for block in blocks for case in block])
     folder.write_summary(rows)
     folder.drop_warm_starts()
-    report.figures = draw(folder, config.figures, workers)
+    report.figures = draw(folder, config.figures, workers, figures)
     write_report(folder, rows, report.figures)
-    report.draw_time = time.perf_counter() - clock
+    report.draw_time = time.perf_counter() - report.solved_at
 
 
 def _execute(
@@ -202,29 +216,34 @@ def _execute(
     executor: Executor,
     progress: str,
     max_cases: int | None,
+    figures: Figures,
 ) -> RunReport:
-    """Solve ``tasks``, writing each case as it finishes; the report of what was done."""
+    """Solve ``tasks``, writing each case as it finishes; the report of what was done.
+
+    On a process pool its workers draw ``figures`` as their cases finish.
+    """
     all_cases = [case for block in blocks for case in block]
     redo = {case.id for cases, _ in tasks for case in cases}
     skipped = sum(case.id not in redo for case in all_cases)
     bar = Progress(len(all_cases), skipped, progress)
-    solved = 0
+    solved, solved_at = 0, 0.0
 
     def emit(outcome: Outcome) -> bool:
-        nonlocal solved
+        nonlocal solved, solved_at
         folder.write_case(
             outcome.case, outcome.row, outcome.trajectory, outcome.warm, outcome.digest
         )
-        solved += 1
+        solved, solved_at = solved + 1, time.perf_counter()
         bar.update()
         return max_cases is None or solved < max_cases
 
     try:
-        executor.run(tasks, emit)
+        executor.run(tasks, emit, figures if config.figures else None)
     except BaseException:
         bar.close(last_line=False)
         raise
     bar.close()
+    solved_at = solved_at or time.perf_counter()
     rows = folder.case_rows(case.id for case in all_cases)
     failed = [(row["case"], row["status"]) for row in rows if not row["success"]]
     complete = len(rows) == len(all_cases)
@@ -238,4 +257,5 @@ def _execute(
         complete,
         0.0,
         executor.mode,
+        solved_at=solved_at,
     )
