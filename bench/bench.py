@@ -7,6 +7,7 @@ Run: ``python bench/bench.py [section ...]`` with sections ``direct``, ``indirec
 
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
@@ -22,6 +23,7 @@ import brach_ocp as bo
 from brach_ocp.methods.collocation import CollocationTranscription, Grid
 from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
+from brach_ocp.studies import StudyConfig
 
 REPEATS = 50
 
@@ -113,8 +115,16 @@ def bench_spline() -> None:
 SWEEP_CASES = 1000
 
 
+def load_row() -> None:
+    """Print the machine's load when a timed section starts (wall times grow with it)."""
+    row("load average over the last minute, at the start", os.getloadavg()[0], "", "(context)")
+
+
 def bench_cli() -> None:
-    """The paper study (configs/paper.yaml) from process start, as a user runs it."""
+    """The paper study (configs/paper.yaml) from process start to the last figure, as a user
+    runs it; then the same command with ``--resume`` on the finished folder (nothing to solve,
+    nothing to redraw)."""
+    load_row()
     with tempfile.TemporaryDirectory() as folder:
         for workers in (2, 1):
             out = Path(folder) / f"paper-{workers}"
@@ -129,34 +139,65 @@ def bench_cli() -> None:
                 str(workers),
             ]
             elapsed = timed(partial(subprocess.run, command, check=True))
-            bar = "<= 10" if workers == 2 else "(serial)"
+            bar = "<= 5" if workers == 2 else "(serial)"
             row(f"brach-ocp run configs/paper.yaml, {workers} worker(s), wall", elapsed, "s", bar)
+            if workers == 2:
+                again = timed(partial(subprocess.run, [*command, "--resume"], check=True))
+                row("the same again with --resume (nothing solved or redrawn)", again, "s", "")
+
+
+def sweep_config(folder: Path, accuracy: float) -> StudyConfig:
+    """The config of a 1,000-coefficient collocation sweep of linear drag, without figures."""
+    config_path = Path(folder) / "sweep.yaml"
+    config_path.write_text(
+        "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81}\n"
+        "sweeps: [{drag: linear, c: {linspace: [0.001, 0.03], "
+        f"count: {SWEEP_CASES}}}}}]\n"
+        f"methods: {{collocation: {{accuracy: {accuracy}}}}}\nfigures: []\n"
+    )
+    return bo.load_config(config_path)
+
+
+def bare_loop(config: StudyConfig) -> None:
+    """The cases of a sweep config solved by the API alone, chained as the study chains them."""
+    problem = config.make_problem(config.laws[0], 0.0)
+    coefficients = config.coefficients(config.laws[0])
+    options = config.methods["collocation"]
+    for start in range(0, len(coefficients), config.block_size):
+        solution = None
+        for c in coefficients[start : start + config.block_size]:
+            solution = bo.solve(problem.with_(c=float(c)), "collocation", solution, **options)
 
 
 def bench_sweep() -> None:
-    """A 1,000-coefficient collocation sweep of one law, 2 workers and serial."""
+    """A 1,000-coefficient collocation sweep of one law, 2 workers and serial; and the CPU the
+    study adds to a bare API loop over the same cases (serial, one process)."""
+    load_row()
     for accuracy in (1e-8, 0.0):
         with tempfile.TemporaryDirectory() as folder:
-            config_path = Path(folder) / "sweep.yaml"
-            config_path.write_text(
-                "problem: {x0: 0, y0: 3000, x1: 2000, y1: 3000, v0: 200, g: 9.81}\n"
-                "sweeps: [{drag: linear, c: {linspace: [0.001, 0.03], "
-                f"count: {SWEEP_CASES}}}}}]\n"
-                f"methods: {{collocation: {{accuracy: {accuracy}}}}}\nfigures: []\n"
-            )
-            config = bo.load_config(config_path)
+            config = sweep_config(Path(folder), accuracy)
             for workers in (2, 1):
                 out = Path(folder) / f"out-{workers}"
                 start = time.perf_counter()
                 bo.run_study(config, out=out, workers=workers)
                 rate = SWEEP_CASES / (time.perf_counter() - start)
-                bar = ">= 250" if workers == 2 else "(serial)"
+                bar = ">= 500" if workers == 2 and accuracy else "(serial)" if workers == 1 else ""
                 row(
                     f"1000-case sweep, accuracy={accuracy:g}, {workers} worker(s)",
                     rate,
                     "cases/s",
                     bar,
                 )
+    with tempfile.TemporaryDirectory() as folder:
+        config = sweep_config(Path(folder), 1e-8)
+        bare_loop(config)  # builds the solvers once, for both
+        start = time.process_time()
+        bare_loop(config)
+        bare = time.process_time() - start
+        start = time.process_time()
+        bo.run_study(config, out=Path(folder) / "out", workers=1)
+        study = time.process_time() - start
+    row("study CPU over a bare API loop, 1000 cases, serial", 100 * (study / bare - 1), "%", "")
 
 
 ROBUST_SAMPLE = 200

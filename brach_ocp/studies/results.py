@@ -31,7 +31,6 @@ import platform
 import shutil
 import socket
 import time
-import uuid
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -77,7 +76,7 @@ class StudyError(Exception):
 
 def atomic_write(path: Path, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file (a unique name) and ``os.replace``."""
-    temporary = path.with_name(f".{path.name}.{uuid.uuid4().hex[:16]}.tmp")
+    temporary = path.with_name(f".{path.name}.{os.urandom(8).hex()}.tmp")
     mode = "xb" if isinstance(data, bytes) else "x"
     with open(temporary, mode, **({} if isinstance(data, bytes) else {"encoding": "utf-8"})) as f:
         f.write(data)
@@ -248,9 +247,8 @@ class ResultsFolder:
             atomic_write(self.cases / f"{case}.warm", warm)
         if trajectory:
             atomic_write(self.trajectories / f"{case}.csv", trajectory)
-        text = json.dumps(row)
         atomic_write(self.cases / f"{case}.json", json.dumps({**row, CASE_HASH: digest}))
-        self._written[case] = json.loads(text)
+        self._written[case] = dict(row)
 
     def verify_cases(self, digests: Mapping[str, str]) -> None:
         """Check that every stored case is one of ``digests`` (case id to definition hash).
