@@ -198,6 +198,19 @@ def test_plot_redraws_without_solving(paper_run, monkeypatch, capsys):
     assert "8 figure files" in capsys.readouterr().out  # three laws and paths_all, PNG and PDF
 
 
+def test_a_resume_that_solves_nothing_redraws_only_what_is_missing(paper_run):
+    figures = sorted((paper_run / "figures").iterdir())
+    recorded = json.loads((paper_run / "figures.json").read_text())
+    assert set(recorded) == {p.stem for p in figures}
+    missing = paper_run / "figures" / "trends.pdf"
+    missing.unlink()
+    kept = {p.name: p.stat().st_mtime_ns for p in figures if p.stem != "trends"}
+    assert run("run", PAPER, "--out", paper_run, "--resume", "--workers", 2, "--quiet") == 0
+    assert missing.read_bytes()[:5] == PDF_MAGIC
+    assert {name: (paper_run / "figures" / name).stat().st_mtime_ns for name in kept} == kept
+    assert json.loads((paper_run / "figures.json").read_text()) == recorded
+
+
 # -- execution modes and resume ------------------------------------------------------------
 def test_two_workers_give_the_serial_summary(paper_run, serial_run):
     assert raw_summary(paper_run) == raw_summary(serial_run)
