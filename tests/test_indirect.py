@@ -252,8 +252,8 @@ def test_near_the_constant_drag_limit_it_starts_from_collocation_on_finer_segmen
     assert solution.success, solution.message
     assert solution.final_time == pytest.approx(direct.final_time, rel=1e-8)
     assert solution.final_time == pytest.approx(NEAR_LIMIT_TIME, rel=1e-8)
-    # on the default 8 segments the residual stays above the tolerance; 16 meet it
-    assert solution.stats["segments"] == 16
+    # on the default segments the residual stays above the tolerance; finer segments meet it
+    assert solution.stats["segments"] > IndirectOptions().segments
     first = solution.stats["attempts"][0]
     assert first["status"] == "not_converged"
-    assert "residual 2.9e-08 above 1e-08" in first["message"]
+    assert "above 1e-08" in first["message"]

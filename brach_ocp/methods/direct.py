@@ -10,6 +10,7 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from brach_ocp.cache import charged
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form, preferred_forms
 from brach_ocp.model.problem import Problem
@@ -99,14 +100,16 @@ class DirectTranscription:
         }
         self._settings = (tol, max_iter)
         self._solvers: dict[bool, ca.Function] = {}
+        self._solved: set[bool] = set()
 
     def solver(self, warm: bool) -> ca.Function:
         """The Ipopt solver with cold or warm-start options, built on first use."""
         if warm not in self._solvers:
             name = f"{self.form.name}_{'warm' if warm else 'cold'}"
-            self._solvers[warm] = ca.nlpsol(
-                name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
-            )
+            with charged(self):  # built on first use: its memory belongs to this entry
+                self._solvers[warm] = ca.nlpsol(
+                    name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
+                )
         return self._solvers[warm]
 
     def matching_start(self, warm: Solution | None) -> WarmStart | None:
@@ -138,10 +141,17 @@ class DirectTranscription:
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
-        solver = self.solver(duals is not None)
+        warm = duals is not None
+        first_call = warm not in self._solved
+        solver = self.solver(warm)
         start = time.perf_counter()
         try:
-            result = solver(**arguments)
+            if first_call:  # Ipopt and its linear solver allocate their memory on the first call
+                self._solved.add(warm)
+                with charged(self):
+                    result = solver(**arguments)
+            else:
+                result = solver(**arguments)
         except RuntimeError as error:  # an integrator inside the NLP (CVODES) gave up
             reason = str(error).strip().splitlines()[-1][:200]
             return NlpResult(
