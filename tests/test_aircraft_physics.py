@@ -598,3 +598,23 @@ def test_bryson_tables_agree_with_a_second_transcription():
     # ceacoest's form: C_D0 in thousandths, eta in hundredths.
     assert np.allclose(bryson.ZERO_LIFT_DRAG, np.array([13, 13, 13, 14, 31, 41, 39, 36, 35]) / 1e3)
     assert np.allclose(bryson.ETA, np.array([54, 54, 54, 75, 79, 78, 89, 93, 93]) / 1e2)
+
+
+def test_tables_equal_casadi_not_a_knot_b_splines():
+    """The truncated-power tables (docs/aircraft.md §2) are ``ca.interpolant``'s splines."""
+    machs = np.linspace(0.0, 1.8, 181)
+    for table in bryson.aerodynamics().tables():
+        reference = ca.interpolant("reference", "bspline", [table.breakpoints], table.values)
+        for mach in machs:
+            assert abs(table(mach) - float(reference(mach))) <= EXACT * max(table.values)
+    thrust = bryson.thrust_table()
+    reference = ca.interpolant(
+        "reference",
+        "bspline",
+        [thrust.x_breakpoints, thrust.y_breakpoints],
+        thrust.values.ravel(order="F"),
+    )
+    for mach in machs[::5]:
+        for height in np.linspace(0.0, 21336.0, 43):
+            expected = float(reference(ca.vertcat(mach, height)))
+            assert abs(thrust(mach, height) - expected) <= TABLE * np.max(thrust.values)

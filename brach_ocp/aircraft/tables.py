@@ -1,24 +1,33 @@
-"""Tabulated functions of one or two variables as smooth CasADi interpolants.
+"""Tabulated functions of one or two variables as smooth CasADi expressions.
 
 A :class:`Table1D` or :class:`Table2D` holds breakpoints and values, checks them once at
-construction and evaluates as a cubic B-spline interpolant (``ca.interpolant(..., 'bspline')``,
-not-a-knot conditions), which passes through every table value and has continuous first and
-second derivatives, so Ipopt and an indirect method get exact derivatives of any order.
+construction and evaluates as a cubic spline through every table value with not-a-knot end
+conditions -- the interpolant of ``ca.interpolant(..., 'bspline')`` and of MATLAB's
+``interp1(..., 'spline')`` -- which has continuous first and second derivatives, so Ipopt and
+an indirect method get exact derivatives of any order.
+
+**Evaluation** (docs/aircraft.md §2). A spline is written in the truncated-power basis of the
+argument ``s`` scaled to ``[0, 1]`` over the breakpoints: ``1, s, s², s³`` and
+``(s - s_k)₊³`` for the knots ``s_k`` (the breakpoints but the first two and the last two, the
+not-a-knot conditions); its coefficients solve the interpolation conditions once, and a 2-D
+table is the tensor product ``φ(s_x)ᵀ C ψ(s_y)``. The value is then a plain expression of
+``fmax``, products and sums, which SX inlines in the model's rates and differentiates without
+function calls (a B-spline evaluation is an MX function, a call node in SX whose derivatives are
+further call nodes: they made the collocation Hessian of the climb about twice as costly).
 
 A not-a-knot cubic rings where the data have a step: Bryson's ``C_D0(M)``, constant 0.013 up
 to Mach 0.8 and 0.031 at Mach 1, interpolates to values between 0.0107 and 0.0153 below Mach
-0.8 (MATLAB's ``interp1(..., 'spline')`` is the same interpolant).  A 1-D
-table therefore also offers ``method="pchip"``: the shape-preserving piecewise cubic Hermite
-interpolant of Fritsch & Carlson (SIAM J. Numer. Anal. 17(2), 1980), with the slopes of
-SciPy's ``PchipInterpolator``, written as a cubic B-spline with double interior knots.  It
-passes through the points, never overshoots them and has a continuous first derivative; its
-second derivative jumps at the breakpoints.
+0.8.  A 1-D table therefore also offers ``method="pchip"``: the shape-preserving piecewise
+cubic Hermite interpolant of Fritsch & Carlson (SIAM J. Numer. Anal. 17(2), 1980), with the
+slopes of SciPy's ``PchipInterpolator``, in the basis with ``(s - s_k)₊²`` and ``(s - s_k)₊³``
+at every interior breakpoint, its coefficients fixed by the values and slopes at the
+breakpoints.  It passes through the points, never overshoots them and has a continuous first
+derivative; its second derivative jumps at the breakpoints.
 
-Outside its breakpoints a CasADi B-spline drops to zero.  To keep values and derivatives
-meaningful there, the arguments are clamped to the table's range before the spline is evaluated:
-constant extrapolation, continuous values, zero derivative outside.  A flight envelope that
-leaves the table is a modelling error, so :meth:`Table1D.covers` / :meth:`Table2D.covers` tell
-whether an envelope lies inside, and ``check_covers`` raises ``ValueError`` when it does not.
+The arguments are clamped to the table's range before the spline is evaluated: constant
+extrapolation, continuous values, zero derivative outside.  A flight envelope that leaves the
+table is a modelling error, so :meth:`Table1D.covers` / :meth:`Table2D.covers` tell whether an
+envelope lies inside, and ``check_covers`` raises ``ValueError`` when it does not.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-#: Cubic B-splines with not-a-knot ends need at least four breakpoints per axis.
+#: A cubic with not-a-knot ends needs at least four breakpoints per axis.
 MIN_BREAKPOINTS = 4
 #: Interpolation methods of a 1-D table.
 METHODS = ("bspline", "pchip")
@@ -93,21 +102,47 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return slopes
 
 
-def _pchip(name: str, x: np.ndarray, y: np.ndarray) -> ca.Function:
-    """Piecewise cubic Hermite interpolant as a B-spline with double interior knots.
+def _scaled(x: Any, points: np.ndarray) -> Any:
+    """``x`` mapped linearly from ``[points[0], points[-1]]`` to ``[0, 1]``."""
+    return (x - points[0]) / (points[-1] - points[0])
 
-    On ``[x_k, x_k+1]`` the Bezier points are ``y_k, y_k + h m_k / 3, y_k+1 - h m_k+1 / 3,
-    y_k+1``; with double knots the B-spline control points are these without the shared
-    ``y_k`` of interior breakpoints, which the common slope ``m_k`` makes redundant.
-    """
-    h, slopes = np.diff(x), _pchip_slopes(x, y)
-    inner = np.column_stack([y[:-1] + h * slopes[:-1] / 3, y[1:] - h * slopes[1:] / 3])
-    controls = np.concatenate([[y[0]], inner.ravel(), [y[-1]]])
-    knots = np.concatenate([[x[0]] * 4, np.repeat(x[1:-1], 2), [x[-1]] * 4])
-    spline = ca.Function.bspline(f"{name}_bspline", [knots.tolist()], controls.tolist(), [3])
-    # A call node, so that SX expressions can embed the MX-only B-spline evaluation.
-    argument = ca.MX.sym("x")
-    return ca.Function(name, [argument], [spline(argument)], {"never_inline": True})
+
+def _basis(s: Any, knots: np.ndarray, powers: tuple[int, ...], maximum: Any) -> list:
+    """``1, s, s², s³`` and ``max(s - k, 0)^q`` for every knot ``k`` and power ``q``."""
+    return [s**0, s, s**2, s**3] + [maximum(s - k, 0) ** q for k in knots for q in powers]
+
+
+def _basis_slopes(s: np.ndarray, knots: np.ndarray, powers: tuple[int, ...]) -> np.ndarray:
+    """``d/ds`` of :func:`_basis` at the points ``s``, one row per point."""
+    terms = [0 * s, s**0, 2 * s, 3 * s**2]
+    terms += [q * np.maximum(s - k, 0) ** (q - 1) for k in knots for q in powers]
+    return np.column_stack(terms)
+
+
+def _matrix(s: np.ndarray, knots: np.ndarray, powers: tuple[int, ...]) -> np.ndarray:
+    """The basis at the points ``s``, one row per point."""
+    return np.column_stack(_basis(s, knots, powers, np.maximum))
+
+
+def _not_a_knot(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Knots of the not-a-knot cubic and its basis matrix at the breakpoints (square)."""
+    s = _scaled(points, points)
+    knots = s[2:-2]
+    return knots, _matrix(s, knots, (3,))
+
+
+def _pchip(points: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Knots and coefficients of the Hermite cubic with the Fritsch-Carlson slopes."""
+    s = _scaled(points, points)
+    knots, powers = s[1:-1], (2, 3)
+    rows = np.vstack([_matrix(s, knots, powers), _basis_slopes(s, knots, powers)])
+    slopes = _pchip_slopes(points, values) * (points[-1] - points[0])
+    return knots, np.linalg.solve(rows, np.concatenate([values, slopes]))
+
+
+def _symbolic_basis(x: ca.SX, points: np.ndarray, knots: np.ndarray, powers) -> ca.SX:
+    """The basis at ``x`` clamped to the breakpoints' range, a column."""
+    return ca.vertcat(*_basis(_scaled(_clamp(x, points), points), knots, powers, ca.fmax))
 
 
 def _inside(points: np.ndarray, lower: float, upper: float) -> bool:
@@ -132,7 +167,8 @@ def _clamp(x: Any, points: np.ndarray) -> Any:
 
 @dataclass(frozen=True, eq=False)
 class Table1D:
-    """A function ``y(x)`` tabulated at breakpoints ``x_k``, interpolated by a cubic spline.
+    """A function ``y(x)`` tabulated at breakpoints ``x_k``, interpolated by a cubic spline
+    (module docstring).
 
     Parameters
     ----------
@@ -160,14 +196,18 @@ class Table1D:
         object.__setattr__(self, "breakpoints", points)
         object.__setattr__(self, "values", values)
         if self.method == "pchip":
-            spline = _pchip(self.name, points, values)
+            knots, coefficients = _pchip(points, values)
+            powers: tuple[int, ...] = (2, 3)
         else:
-            spline = ca.interpolant(self.name, "bspline", [points], values)
-        object.__setattr__(self, "_spline", spline)
+            knots, matrix = _not_a_knot(points)
+            coefficients, powers = np.linalg.solve(matrix, values), (3,)
+        x = ca.SX.sym("x")
+        value = ca.dot(ca.DM(coefficients), _symbolic_basis(x, points, knots, powers))
+        object.__setattr__(self, "_spline", ca.Function(self.name, [x], [value]))
 
     def __call__(self, x: Any) -> Any:
         """Interpolated value at ``x`` (float or CasADi expression), ``x`` clamped to range."""
-        return _result(self._spline(_clamp(x, self.breakpoints)))
+        return _result(self._spline(x))
 
     @property
     def domain(self) -> tuple[float, float]:
@@ -189,7 +229,8 @@ class Table1D:
 
 @dataclass(frozen=True, eq=False)
 class Table2D:
-    """A function ``z(x, y)`` tabulated on a grid ``x_i`` by ``y_j``, as a bicubic B-spline.
+    """A function ``z(x, y)`` tabulated on a grid ``x_i`` by ``y_j``, as a bicubic not-a-knot
+    spline (module docstring).
 
     Parameters
     ----------
@@ -216,14 +257,19 @@ class Table2D:
         object.__setattr__(self, "x_breakpoints", x_points)
         object.__setattr__(self, "y_breakpoints", y_points)
         object.__setattr__(self, "values", values)
-        # CasADi takes grid values in column-major order: the first axis varies fastest.
-        spline = ca.interpolant(self.name, "bspline", [x_points, y_points], values.ravel(order="F"))
-        object.__setattr__(self, "_spline", spline)
+        (x_knots, x_matrix), (y_knots, y_matrix) = _not_a_knot(x_points), _not_a_knot(y_points)
+        # values = x_matrix @ coefficients @ y_matrix.T
+        coefficients = np.linalg.solve(y_matrix, np.linalg.solve(x_matrix, values).T).T
+        x, y = ca.SX.sym("x"), ca.SX.sym("y")
+        value = ca.dot(
+            _symbolic_basis(x, x_points, x_knots, (3,)),
+            ca.mtimes(ca.DM(coefficients), _symbolic_basis(y, y_points, y_knots, (3,))),
+        )
+        object.__setattr__(self, "_spline", ca.Function(self.name, [x, y], [value]))
 
     def __call__(self, x: Any, y: Any) -> Any:
         """Interpolated value at ``(x, y)``, each clamped to the table's range."""
-        point = ca.vertcat(_clamp(x, self.x_breakpoints), _clamp(y, self.y_breakpoints))
-        return _result(self._spline(point))
+        return _result(self._spline(x, y))
 
     @property
     def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
