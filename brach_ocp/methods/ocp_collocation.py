@@ -125,7 +125,83 @@ class OcpCollocation:
         if path_constraints:
             g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        self._solvers = make_solvers("ocp_collocation", nlp, grid.tol, grid.max_iter)
+        derivatives = self._derivatives(nlp, (nodes[:, :n], nodes[:, 1:], *arguments))
+        self._solvers = make_solvers("ocp_collocation", nlp, grid.tol, grid.max_iter, derivatives)
+
+    def _derivatives(self, nlp: dict, arguments: tuple) -> dict[str, ca.Function]:
+        """Ipopt's ``jac_g`` and ``hess_lag`` from the interval's sparse SX derivatives, mapped
+        over the intervals (``arguments``: the mapped interval's) and placed in the NLP's
+        rows and columns (docs/aircraft.md §1).
+
+        CasADi's own MX derivatives of the mapped interval seed it with one direction per
+        column colour (about 30), which made the climb's constraint Jacobian 4.5 times as
+        costly. Each constraint row belongs to one interval, so the Jacobian's nonzeros are
+        the intervals' permuted; the Hessian's add up where intervals share a variable (the
+        duration).
+        """
+        interval, cost, n = self._interval(), self._interval_cost(), self.grid.intervals
+        local = [ca.SX.sym(interval.name_in(i), interval.sparsity_in(i)) for i in range(7)]
+        first, last, inner, controls, duration, p, tau0 = local
+        x_local = ca.vertcat(first, last, inner, controls, duration)
+        g_local = ca.vertcat(*interval(*local))
+        lam, sigma = ca.SX.sym("lam", g_local.numel()), ca.SX.sym("sigma")
+        lagrangian = sigma * cost(inner, controls, duration, p, tau0) + ca.dot(lam, g_local)
+        jacobian = ca.jacobian(g_local, x_local)
+        hessian = ca.triu(ca.hessian(lagrangian, x_local)[0])
+        columns, rows = self._local_indices()
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.constraints.size)
+        lam_local = ca.reshape(lam_g[rows.ravel(order="F").tolist()], rows.shape[0], n)
+        jac_values = _mapped_nonzeros("interval_jac", local, jacobian, arguments, n)
+        hess_values = _mapped_nonzeros(
+            "interval_hess", [*local, sigma, lam], hessian, (*arguments, lam_f, lam_local), n
+        )
+        size = self.variables.size
+        jac_g = ca.Function(
+            "nlp_jac_g",
+            [nlp["x"], nlp["p"]],
+            [
+                nlp["g"],
+                _assembled(jacobian, jac_values, rows, columns, (self.constraints.size, size)),
+            ],
+            ["x", "p"],
+            ["g", "jac_g_x"],
+        )
+        hess_lag = ca.Function(
+            "nlp_hess_l",
+            [nlp["x"], nlp["p"], lam_f, lam_g],
+            [_assembled(hessian, hess_values, columns, columns, (size, size))],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+        return {"jac_g": jac_g, "hess_lag": hess_lag}
+
+    def _local_indices(self) -> tuple[np.ndarray, np.ndarray]:
+        """NLP variable and constraint indices of each interval's inputs ``(ζ_k, ζ_{k+1},
+        inner, U, Θ)`` and outputs ``(defects, continuity, path)``: column ``k`` for
+        interval ``k``."""
+        n = self.grid.intervals
+
+        def indices(layout: Layout) -> dict[str, np.ndarray]:
+            blocks = layout.unpack(np.arange(layout.size))
+            return {name: block.astype(int) for name, block in blocks.items()}
+
+        def per_interval(block: np.ndarray) -> np.ndarray:
+            return block.reshape(-1, n, order="F")
+
+        variables, constraints = indices(self.variables), indices(self.constraints)
+        columns = np.vstack(
+            [
+                variables["nodes"][:, :n],
+                variables["nodes"][:, 1:],
+                per_interval(variables["inner"]),
+                per_interval(variables["controls"]),
+                np.tile(variables["duration"], (1, n)),
+            ]
+        )
+        outputs = [per_interval(constraints["collocation"]), constraints["continuity"]]
+        if self.path_constraints:
+            outputs.append(per_interval(constraints["path"]))
+        return columns, np.vstack(outputs)
 
     def _interval(self) -> ca.Function:
         """One interval: ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k) -> (defects, continuity, cost,
@@ -336,6 +412,34 @@ class OcpCollocation:
         scaled = -np.hstack([first, duals])
         costate = scaled * (scaling.time_scale / scaling.state_scale)[:, None]
         return {f"lambda_{name}": costate[k] for k, name in enumerate(problem.model.states)}
+
+
+def _mapped_nonzeros(
+    name: str, inputs: list, matrix: ca.SX, arguments: tuple, intervals: int
+) -> ca.MX:
+    """The nonzeros of the SX ``matrix`` of ``inputs``, evaluated at the mapped ``arguments``
+    of every interval: column ``k`` for interval ``k``."""
+    function = ca.Function(name, inputs, [ca.vertcat(*matrix.nonzeros())])
+    return function.map(intervals, "thread", 2)(*arguments)
+
+
+def _assembled(
+    pattern: ca.SX, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
+) -> ca.MX:
+    """The sparse NLP matrix of ``shape`` whose entries are the sums of the intervals'
+    ``values`` (the nonzeros of the local ``pattern``, a column per interval) placed at the
+    NLP ``rows`` and ``columns`` of each interval's local rows and columns."""
+    local_rows, local_columns = pattern.sparsity().get_triplet()
+    placed_rows = rows[local_rows, :].ravel(order="F")
+    placed_columns = columns[local_columns, :].ravel(order="F")
+    keys, entry = np.unique(placed_columns * shape[0] + placed_rows, return_inverse=True)
+    summing = ca.DM(
+        ca.Sparsity.triplet(keys.size, entry.size, entry.tolist(), list(range(entry.size))), 1.0
+    )
+    sparsity = ca.Sparsity.triplet(
+        shape[0], shape[1], (keys % shape[0]).tolist(), (keys // shape[0]).tolist()
+    )
+    return ca.MX(sparsity, ca.mtimes(summing, ca.vec(values)))
 
 
 @lru_cache(maxsize=32)
