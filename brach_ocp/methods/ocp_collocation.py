@@ -108,27 +108,30 @@ class OcpCollocation:
         controls = v.add_expression("controls", ca.MX.sym("controls", nu, n * d))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
         p = ca.MX.sym("p", len(model.parameters))
-        starts = ca.DM(np.arange(n).reshape(1, -1) / n)
-        interval = self._interval().map(n, "thread", 2)
+        functions = interval_functions(model, path_constraints, d)
         arguments = (
             ca.reshape(inner, nz * d, n),
             ca.reshape(controls, nu * d, n),
             duration,
             p,
-            starts,
+            ca.DM(np.arange(n).reshape(1, -1) / n),
+            ca.DM(np.full((1, n), 1.0 / n)),
         )
-        defects, continuity, path = interval(nodes[:, :n], nodes[:, 1:], *arguments)
-        costs = self._interval_cost().map(n, "thread", 2)(*arguments)
+        ends = (nodes[:, :n], nodes[:, 1:])
+        defects, continuity, path = _mapped(functions.constraints, n)(*ends, *arguments)
+        costs = _mapped(functions.cost, n)(*arguments)
         g = self.constraints = Layout()
         g.add_expression("collocation", ca.reshape(defects, nz, n * d))
         g.add_expression("continuity", continuity)
         if path_constraints:
             g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        derivatives = self._derivatives(nlp, (nodes[:, :n], nodes[:, 1:], *arguments))
+        derivatives = self._derivatives(nlp, functions, (*ends, *arguments))
         self._solvers = make_solvers("ocp_collocation", nlp, grid.tol, grid.max_iter, derivatives)
 
-    def _derivatives(self, nlp: dict, arguments: tuple) -> dict[str, ca.Function]:
+    def _derivatives(
+        self, nlp: dict, functions: IntervalFunctions, arguments: tuple
+    ) -> dict[str, ca.Function]:
         """Ipopt's ``jac_g`` and ``hess_lag`` from the interval's sparse SX derivatives, mapped
         over the intervals (``arguments``: the mapped interval's) and placed in the NLP's
         rows and columns (docs/aircraft.md §1).
@@ -139,37 +142,23 @@ class OcpCollocation:
         the intervals' permuted; the Hessian's add up where intervals share a variable (the
         duration).
         """
-        interval, cost, n = self._interval(), self._interval_cost(), self.grid.intervals
-        local = [ca.SX.sym(interval.name_in(i), interval.sparsity_in(i)) for i in range(7)]
-        first, last, inner, controls, duration, p, tau0 = local
-        x_local = ca.vertcat(first, last, inner, controls, duration)
-        g_local = ca.vertcat(*interval(*local))
-        lam, sigma = ca.SX.sym("lam", g_local.numel()), ca.SX.sym("sigma")
-        lagrangian = sigma * cost(inner, controls, duration, p, tau0) + ca.dot(lam, g_local)
-        jacobian = ca.jacobian(g_local, x_local)
-        hessian = ca.triu(ca.hessian(lagrangian, x_local)[0])
+        n, size = self.grid.intervals, self.variables.size
         columns, rows = self._local_indices()
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.constraints.size)
         lam_local = ca.reshape(lam_g[rows.ravel(order="F").tolist()], rows.shape[0], n)
-        jac_values = _mapped_nonzeros("interval_jac", local, jacobian, arguments, n)
-        hess_values = _mapped_nonzeros(
-            "interval_hess", [*local, sigma, lam], hessian, (*arguments, lam_f, lam_local), n
+        jac_values = _mapped(functions.jacobian, n)(*arguments)
+        hess_values = _mapped(functions.hessian, n)(*arguments, lam_f, lam_local)
+        jacobian = _assembled(
+            functions.jacobian_pattern, jac_values, rows, columns, (self.constraints.size, size)
         )
-        size = self.variables.size
+        hessian = _assembled(functions.hessian_pattern, hess_values, columns, columns, (size, size))
         jac_g = ca.Function(
-            "nlp_jac_g",
-            [nlp["x"], nlp["p"]],
-            [
-                nlp["g"],
-                _assembled(jacobian, jac_values, rows, columns, (self.constraints.size, size)),
-            ],
-            ["x", "p"],
-            ["g", "jac_g_x"],
+            "nlp_jac_g", [nlp["x"], nlp["p"]], [nlp["g"], jacobian], ["x", "p"], ["g", "jac_g_x"]
         )
         hess_lag = ca.Function(
             "nlp_hess_l",
             [nlp["x"], nlp["p"], lam_f, lam_g],
-            [_assembled(hessian, hess_values, columns, columns, (size, size))],
+            [hessian],
             ["x", "p", "lam_f", "lam_g"],
             ["triu_hess_gamma_x_x"],
         )
@@ -202,73 +191,6 @@ class OcpCollocation:
         if self.path_constraints:
             outputs.append(per_interval(constraints["path"]))
         return columns, np.vstack(outputs)
-
-    def _interval(self) -> ca.Function:
-        """One interval: ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k) -> (defects, continuity, cost,
-        path)`` in scaled variables (module docstring), built in SX."""
-        model, scheme = self.model, self.scheme
-        n, d = self.grid.intervals, self.grid.degree
-        nz, nu = len(model.states), len(model.controls)
-        first, last = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
-        inner, controls = ca.SX.sym("zc", nz, d), ca.SX.sym("u", nu, d)
-        duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
-        scaling = Scaling.symbolic(model, p)
-        h = 1.0 / n
-        z = scaling.state_offset + scaling.state_scale * inner
-        u = scaling.control_offset + scaling.control_scale * controls
-        times = duration * scaling.time_scale * (tau0 + h * ca.DM(scheme.tau[1:]).T)
-        rates, _ = model.dynamics.map(d)(times, z, u, p)
-        block = ca.horzcat(first, inner)
-        defects = h * duration * scaling.time_scale * rates / scaling.state_scale - ca.mtimes(
-            block, scheme.derivative[:, 1:]
-        )
-        continuity = last - ca.mtimes(block, scheme.end)
-        path = self._path_values(model, times, z, u, p) if self.path_constraints else ca.SX(0, 1)
-        return ca.Function(
-            "interval",
-            [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0],
-            [ca.vec(defects), continuity, ca.vec(path)],
-        )
-
-    def _interval_cost(self) -> ca.Function:
-        """``(inner, U, Θ, p, τ_k) -> ∫ L dt / t_ref`` over one interval (Gauss quadrature)."""
-        model, scheme = self.model, self.scheme
-        n, d = self.grid.intervals, self.grid.degree
-        inner = ca.SX.sym("zc", len(model.states), d)
-        controls = ca.SX.sym("u", len(model.controls), d)
-        duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
-        scaling = Scaling.symbolic(model, p)
-        z = scaling.state_offset + scaling.state_scale * inner
-        u = scaling.control_offset + scaling.control_scale * controls
-        times = duration * scaling.time_scale * (tau0 + ca.DM(scheme.tau[1:]).T / n)
-        running = ca.vertcat(
-            *(
-                model.cost(
-                    times[j],
-                    model.states.split(z[:, j]),
-                    model.controls.split(u[:, j]),
-                    model.parameters.split(p),
-                )
-                for j in range(d)
-            )
-        )
-        cost = duration / n * ca.dot(running, ca.DM(scheme.weights))
-        return ca.Function(
-            "interval_cost", [ca.vec(inner), ca.vec(controls), duration, p, tau0], [cost]
-        )
-
-    def _path_values(self, model, times, z, u, p) -> ca.SX:
-        """Path constraints at every collocation point, one row per constraint."""
-        s, zs, us, ps = (
-            ca.SX.sym("s"),
-            model.states.symbol("z"),
-            model.controls.symbol("u"),
-            model.parameters.symbol("p"),
-        )
-        args = (s, model.states.split(zs), model.controls.split(us), model.parameters.split(ps))
-        values = ca.vertcat(*(c.expression(*args) for c in self.path_constraints))
-        function = ca.Function("path", [s, zs, us, ps], [values])
-        return function.map(times.shape[1])(times, z, u, p)
 
     @cached_property
     def inner_tau(self) -> np.ndarray:
@@ -414,22 +336,121 @@ class OcpCollocation:
         return {f"lambda_{name}": costate[k] for k, name in enumerate(problem.model.states)}
 
 
-def _mapped_nonzeros(
-    name: str, inputs: list, matrix: ca.SX, arguments: tuple, intervals: int
-) -> ca.MX:
-    """The nonzeros of the SX ``matrix`` of ``inputs``, evaluated at the mapped ``arguments``
-    of every interval: column ``k`` for interval ``k``."""
-    function = ca.Function(name, inputs, [ca.vertcat(*matrix.nonzeros())])
-    return function.map(intervals, "thread", 2)(*arguments)
+@dataclass(frozen=True)
+class IntervalFunctions:
+    """The SX functions of one collocation interval of width ``h_k`` in ``τ``, for any mesh.
+
+    Attributes
+    ----------
+    constraints : casadi.Function
+        ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k, h_k) -> (defects, continuity, path)`` in scaled
+        variables (module docstring).
+    cost : casadi.Function
+        ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
+    jacobian, hessian : casadi.Function
+        The nonzeros of the constraints' Jacobian with respect to ``(ζ_k, ζ_{k+1}, inner, U,
+        Θ)`` and of the upper triangle of the Hessian of ``σ cost + λᵀ constraints`` (the
+        ``constraints`` inputs, then ``σ`` and ``λ``).
+    jacobian_pattern, hessian_pattern : casadi.Sparsity
+        Where those nonzeros sit.
+    """
+
+    constraints: ca.Function
+    cost: ca.Function
+    jacobian: ca.Function
+    hessian: ca.Function
+    jacobian_pattern: ca.Sparsity
+    hessian_pattern: ca.Sparsity
+
+
+@lru_cache(maxsize=32)
+def interval_functions(
+    model: OptimalControlModel, path_constraints: tuple, degree: int
+) -> IntervalFunctions:
+    """The interval of ``model`` with ``path_constraints`` and Legendre ``degree``, built and
+    differentiated once for every mesh (the width is an input).
+
+    Common subexpressions are merged (``ca.cse``) before and after differentiating: the
+    model's expressions repeat some (a table evaluated twice), and merging them made the
+    climb's Hessian a third smaller (docs/aircraft.md §2).
+    """
+    scheme = CollocationScheme.make(degree, "legendre")
+    nz, nu = len(model.states), len(model.controls)
+    first, last = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
+    inner, controls = ca.SX.sym("zc", nz, degree), ca.SX.sym("u", nu, degree)
+    duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
+    width = ca.SX.sym("h")
+    scaling = Scaling.symbolic(model, p)
+    z = scaling.state_offset + scaling.state_scale * inner
+    u = scaling.control_offset + scaling.control_scale * controls
+    times = duration * scaling.time_scale * (tau0 + width * ca.DM(scheme.tau[1:]).T)
+    rates, _ = model.dynamics.map(degree)(times, z, u, p)
+    block = ca.horzcat(first, inner)
+    defects = width * duration * scaling.time_scale * rates / scaling.state_scale - ca.mtimes(
+        block, scheme.derivative[:, 1:]
+    )
+    continuity = last - ca.mtimes(block, scheme.end)
+    path = _path_values(model, path_constraints, times, z, u, p)
+    outputs = ca.cse(ca.vertcat(ca.vec(defects), continuity, ca.vec(path)))
+    running = ca.vertcat(
+        *(
+            model.cost(
+                times[j],
+                model.states.split(z[:, j]),
+                model.controls.split(u[:, j]),
+                model.parameters.split(p),
+            )
+            for j in range(degree)
+        )
+    )
+    cost = ca.cse(width * duration * ca.dot(running, ca.DM(scheme.weights)))
+    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0, width]
+    splits = [int(k) for k in np.cumsum((0, nz * degree, nz, len(path_constraints) * degree))]
+    decisions = ca.vertcat(*inputs[:5])
+    lam, sigma = ca.SX.sym("lam", outputs.numel()), ca.SX.sym("sigma")
+    jacobian = ca.cse(ca.jacobian(outputs, decisions))
+    hessian = ca.triu(ca.hessian(sigma * cost + ca.dot(lam, outputs), decisions)[0])
+    hessian = ca.cse(hessian)
+    return IntervalFunctions(
+        constraints=ca.Function("interval", inputs, ca.vertsplit(outputs, splits)),
+        cost=ca.Function("interval_cost", inputs[2:], [cost]),
+        jacobian=ca.Function("interval_jac", inputs, [ca.vertcat(*jacobian.nonzeros())]),
+        hessian=ca.Function(
+            "interval_hess", [*inputs, sigma, lam], [ca.vertcat(*hessian.nonzeros())]
+        ),
+        jacobian_pattern=jacobian.sparsity(),
+        hessian_pattern=hessian.sparsity(),
+    )
+
+
+def _path_values(model, path_constraints, times, z, u, p) -> ca.SX:
+    """Path constraints at every collocation point, one row per constraint."""
+    if not path_constraints:
+        return ca.SX(0, times.shape[1])
+    s, zs, us, ps = (
+        ca.SX.sym("s"),
+        model.states.symbol("z"),
+        model.controls.symbol("u"),
+        model.parameters.symbol("p"),
+    )
+    args = (s, model.states.split(zs), model.controls.split(us), model.parameters.split(ps))
+    values = ca.vertcat(*(c.expression(*args) for c in path_constraints))
+    function = ca.Function("path", [s, zs, us, ps], [values])
+    return function.map(times.shape[1])(times, z, u, p)
+
+
+def _mapped(function: ca.Function, intervals: int) -> ca.Function:
+    """``function`` mapped over the intervals on two threads."""
+    return function.map(intervals, "thread", 2)
 
 
 def _assembled(
-    pattern: ca.SX, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
+    pattern: ca.Sparsity, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
 ) -> ca.MX:
     """The sparse NLP matrix of ``shape`` whose entries are the sums of the intervals'
-    ``values`` (the nonzeros of the local ``pattern``, a column per interval) placed at the
+    ``values`` (nonzeros of the local ``pattern``, a column per interval) placed at the
     NLP ``rows`` and ``columns`` of each interval's local rows and columns."""
-    local_rows, local_columns = pattern.sparsity().get_triplet()
+    local_rows, local_columns = pattern.get_triplet()
     placed_rows = rows[local_rows, :].ravel(order="F")
     placed_columns = columns[local_columns, :].ravel(order="F")
     keys, entry = np.unique(placed_columns * shape[0] + placed_rows, return_inverse=True)
