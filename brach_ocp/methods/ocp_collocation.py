@@ -42,6 +42,18 @@ from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
 from brach_ocp.solution import Solution, Status, WarmStart
 
+#: MUMPS's pivot order for the collocation KKT systems: QAMD, whose analysis is faster than
+#: the default METIS's (on the climb at 320 intervals a cold solve took 14 % and a one-iteration
+#: warm start 35 % less CPU time, docs/aircraft.md §2).
+LINEAR_SOLVER = {"ipopt.mumps_pivot_order": 6}
+
+#: MUMPS options of the warm solvers: no row and column scaling of the KKT matrix. From a
+#: converged point of the climb on 320 intervals (``h >= 0`` nearly active along the take-off
+#: run, barrier parameter 1e-9) MUMPS's default scaling declared the matrix singular at every
+#: regularization up to 1e20 and the warm start failed Ipopt's restoration; unscaled, the
+#: same start converges in one iteration (docs/aircraft.md §2).
+WARM_LINEAR_SOLVER = {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+
 
 @dataclass(frozen=True)
 class OcpCollocationOptions:
@@ -126,8 +138,10 @@ class OcpCollocation:
         if path_constraints:
             g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        derivatives = self._derivatives(nlp, functions, (*ends, *arguments))
-        self._solvers = make_solvers("ocp_collocation", nlp, grid.tol, grid.max_iter, derivatives)
+        options = self._derivatives(nlp, functions, (*ends, *arguments)) | LINEAR_SOLVER
+        self._solvers = make_solvers(
+            "ocp_collocation", nlp, grid.tol, grid.max_iter, options, WARM_LINEAR_SOLVER
+        )
 
     def _derivatives(
         self, nlp: dict, functions: IntervalFunctions, arguments: tuple

@@ -190,28 +190,32 @@ def resimulate(
     controls: np.ndarray,
     duration: float,
 ) -> np.ndarray:
-    """Scaled end state from the scaled ``first`` state under the solved control.
+    """Scaled end state from the scaled ``first`` state under the solved control, the
+    intervals chained in one call (``mapaccum``).
 
     ``controls`` has shape ``(intervals, n_u, d)``: each interval's values at ``roots``
     (physical units); the mesh is uniform and ``duration`` is in physical units.
     """
     model, scaling = problem.model, Scaling.numeric(problem)
-    integrator = interval_integrator(model, roots)
     intervals = controls.shape[0]
     dt = duration / intervals
-    state = np.asarray(first, dtype=float)
-    for k in range(intervals):
-        parameters = np.concatenate(
-            [
-                controls[k].ravel(order="F"),
-                [k * dt, dt],
-                problem.parameter_vector,
-                scaling.state_offset,
-                scaling.state_scale,
-            ]
-        )
-        state = np.array(integrator(x0=state, p=parameters)["xf"]).ravel()
-    return state
+    parameters = np.column_stack(
+        [
+            np.concatenate(
+                [
+                    controls[k].ravel(order="F"),
+                    [k * dt, dt],
+                    problem.parameter_vector,
+                    scaling.state_offset,
+                    scaling.state_scale,
+                ]
+            )
+            for k in range(intervals)
+        ]
+    )
+    chained = interval_integrator(model, roots).mapaccum(intervals)
+    ends = chained(x0=np.asarray(first, dtype=float), p=parameters)["xf"]
+    return np.array(ends)[:, -1]
 
 
 #: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
@@ -277,46 +281,44 @@ def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
 #: iterations or failed Ipopt's restoration).
 EXACT_BOUNDS = {"ipopt.bound_relax_factor": 0.0}
 
-#: MUMPS options of the warm solvers: no row and column scaling of the KKT matrix. From a
-#: converged point of the climb on 320 intervals (``h >= 0`` nearly active along the take-off
-#: run, barrier parameter 1e-9) MUMPS's default scaling declared the matrix singular at every
-#: regularization up to 1e20 and the warm start failed Ipopt's restoration; unscaled, the
-#: same start converges in one iteration (docs/aircraft.md §2).
-WARM_LINEAR_SOLVER = {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
-
 
 class Solvers:
     """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
     ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1)."""
 
     def __init__(
-        self, name: str, nlp: dict, tol: float, max_iter: int, derivatives: dict | None = None
+        self,
+        name: str,
+        nlp: dict,
+        tol: float,
+        max_iter: int,
+        options: dict | None = None,
+        warm_options: dict | None = None,
     ) -> None:
         self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
-        self._derivatives = derivatives or {}
+        self._options, self._warm_options = options or {}, warm_options or {}
         self._built: dict[str, ca.Function] = {}
 
     def __getitem__(self, start: str) -> ca.Function:
         if start not in self._built:
             options = ipopt_options(self._tol, self._max_iter, start != COLD) | EXACT_BOUNDS
-            if start != COLD:
-                options |= WARM_LINEAR_SOLVER
-            self._built[start] = ca.nlpsol(
-                f"{self._name}_{start}",
-                "ipopt",
-                self._nlp,
-                options | self._derivatives,
-            )
+            options |= self._options | (self._warm_options if start != COLD else {})
+            self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
         return self._built[start]
 
 
 def make_solvers(
-    name: str, nlp: dict, tol: float, max_iter: int, derivatives: dict | None = None
+    name: str,
+    nlp: dict,
+    tol: float,
+    max_iter: int,
+    options: dict | None = None,
+    warm_options: dict | None = None,
 ) -> Solvers:
-    """The lazily built Ipopt solvers of one NLP (``direct.ipopt_options``,
-    :data:`EXACT_BOUNDS` and, warm, :data:`WARM_LINEAR_SOLVER`); ``derivatives`` are
-    Ipopt's ``jac_g`` and ``hess_lag`` Functions if the transcription builds its own."""
-    return Solvers(name, nlp, tol, max_iter, derivatives)
+    """The lazily built Ipopt solvers of one NLP: ``direct.ipopt_options``,
+    :data:`EXACT_BOUNDS` and the transcription's own nlpsol ``options`` (all solvers) and
+    ``warm_options`` (the warm ones)."""
+    return Solvers(name, nlp, tol, max_iter, options, warm_options)
 
 
 def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
