@@ -1,16 +1,18 @@
 """Benchmark of the aircraft's direct collocation on Bryson's minimum time to climb.
 
-Run: ``python bench/bench_aircraft.py``. Prints wall and CPU time of a cold solve (building the
-NLPs and solving; bar 2 s), of a warm re-solve from that solution (bar 0.3 s), Ipopt
-iterations and the final time, for the two-level ladder 40 -> 80 intervals (relative change
-1.4e-5) and for the ladder converged to 1e-6 (40 -> 320 intervals), the warm re-solve of the
-same climb with a 0.1 % heavier start, and the peer figure: dymos' ``min_time_climb`` example
-when dymos and pyoptsparse (its Ipopt driver) import, else the reason it is skipped
-(docs/aircraft.md §2).
+Run: ``python bench/bench_aircraft.py``. Prints the load average (the bars are for an idle
+2-core machine; on a loaded one the CPU time is the figure to compare), wall and CPU time of a
+cold solve (building the NLPs and solving; bar 2 s), of a warm re-solve from that solution (bar
+0.3 s), Ipopt iterations and the final time, for the two-level ladder 40 -> 80 intervals
+(relative change 1.4e-5) and for the ladder converged to 1e-6 (40 -> 320 intervals), the warm
+re-solve of the same climb with a 0.1 % heavier start, and the peer figure: dymos'
+``min_time_climb`` example when dymos and pyoptsparse (its Ipopt driver) import, else the
+reason it is skipped (docs/aircraft.md §2).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 from brach_ocp.aircraft.climb import min_time_climb_problem
@@ -42,6 +44,7 @@ def iterations(solution) -> int:
 
 def main() -> None:
     """Print the table."""
+    print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     problem = min_time_climb_problem()
     for label, options in LADDERS.items():
         ocp_collocation.ocp_collocation.cache_clear()
@@ -57,11 +60,13 @@ def main() -> None:
         row(f"climb {label}: warm Ipopt iterations", iterations(warm), "")
         row(f"climb {label}: final time ({cold.status})", cold.final_time, "s")
         heavier = min_time_climb_problem(initial_mass=1.001 * problem.initial["m"])
-        warm, wall, cpu = measured(
+        heavy, wall, cpu = measured(
             lambda o=options, c=cold, h=heavier: solve_ocp(h, initial_guess=c, **o)
         )
         row(f"climb {label}: warm re-solve, mass +0.1 %, wall", wall, "s", "bar <= 0.3 s")
-        row(f"climb {label}: warm re-solve, mass +0.1 %, iterations", iterations(warm), "")
+        row(f"climb {label}: warm re-solve, mass +0.1 %, CPU", cpu, "s")
+        row(f"climb {label}: warm re-solve, mass +0.1 %, iterations", iterations(heavy), "")
+        row(f"climb {label}: warm re-solve, mass +0.1 %, final time", heavy.final_time, "s")
     peer()
 
 
