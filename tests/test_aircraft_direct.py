@@ -31,6 +31,7 @@ import sys
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -42,6 +43,7 @@ from brach_ocp.aircraft.glider import sailplane_glide_problem
 from brach_ocp.aircraft.limit import paper_limit_problem
 from brach_ocp.aircraft.model import aircraft_model
 from brach_ocp.methods.ocp_api import solve_ocp
+from brach_ocp.methods.ocp_collocation import CollocationGrid, OcpCollocation
 from brach_ocp.solution import Status
 from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
 
@@ -81,6 +83,66 @@ def test_climb_warm_restart_is_fast(climb):
     assert again.stats["warm_start"]
     assert again.iterations < 10
     assert again.final_time == pytest.approx(climb.final_time, rel=1e-9)
+
+
+CONVERGED_TIME = 320.6911  # s, the 1e-6 ladder (docs/aircraft.md §2)
+CONVERGED_TOL = 1e-6  # relative, the ladder's accuracy
+WARM_CONVERGED_ITERATIONS = 4  # both levels of the warm ladder, from the converged solution
+
+
+def test_converged_climb_restarts_warm_on_320_intervals():
+    """The 320-interval warm start converges without the cold fallback (docs/aircraft.md §2)."""
+    problem = min_time_climb_problem()
+    cold = solve_ocp(problem, intervals=40, accuracy=1e-6)
+    assert cold.success and cold.stats["intervals"] == 320
+    assert cold.final_time == pytest.approx(CONVERGED_TIME, rel=CONVERGED_TOL)
+    warm = solve_ocp(problem, initial_guess=cold, intervals=40, accuracy=1e-6)
+    assert warm.success and warm.stats["intervals"] == 320
+    assert "warm_start_failed" not in warm.stats
+    assert sum(level[3] for level in warm.stats["levels"]) <= WARM_CONVERGED_ITERATIONS
+    assert warm.final_time == pytest.approx(cold.final_time, rel=1e-9)
+
+
+DERIVATIVE_TOL = 1e-10  # relative to the largest entry: the same derivatives, summed otherwise
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        min_time_climb_problem,
+        sailplane_glide_problem,
+        lambda: paper_limit_problem("linear", 0.01, 1.0),
+    ],
+    ids=["climb", "sailplane", "limit"],
+)
+def test_collocation_derivatives_are_casadis_derivatives_of_the_nlp(make):
+    """Ipopt's Jacobian and Hessian assembled from the mapped interval derivatives
+    (docs/aircraft.md §1) equal CasADi's MX derivatives of the whole NLP, with and without
+    path constraints."""
+    problem = make()
+    transcription = OcpCollocation(
+        problem.model, problem.path_constraints, CollocationGrid(5, 3, 1e-8, 100)
+    )
+    nlp, solver = transcription._solvers._nlp, transcription._solvers["cold"]
+    rng = np.random.default_rng(0)
+    noise = 0.01 * rng.standard_normal(transcription.variables.size)
+    x = transcription.guess(problem, None) + noise
+    lam_g = rng.standard_normal(transcription.constraints.size)
+    p = problem.parameter_vector
+    lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam", lam_g.size)
+    lagrangian = lam_f * nlp["f"] + ca.dot(lam, nlp["g"])
+    reference_jacobian = ca.Function("j", [nlp["x"], nlp["p"]], [ca.jacobian(nlp["g"], nlp["x"])])
+    reference_hessian = ca.Function(
+        "h", [nlp["x"], nlp["p"], lam_f, lam], [ca.triu(ca.hessian(lagrangian, nlp["x"])[0])]
+    )
+    pairs = [
+        (solver.get_function("nlp_jac_g")(x, p)[1], reference_jacobian(x, p)),
+        (solver.get_function("nlp_hess_l")(x, p, 0.7, lam_g), reference_hessian(x, p, 0.7, lam_g)),
+    ]
+    for assembled, reference in pairs:
+        assembled, reference = np.array(ca.densify(assembled)), np.array(ca.densify(reference))
+        scale = np.max(np.abs(reference))
+        np.testing.assert_allclose(assembled, reference, rtol=0, atol=DERIVATIVE_TOL * scale)
 
 
 def test_costates_follow_the_hamiltonian(climb):
