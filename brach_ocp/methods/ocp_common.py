@@ -222,6 +222,11 @@ def resimulate(
 #: same transcription.
 COLD, WARM = "cold", "warm"
 
+#: Ipopt's return status when an exception ended the solve, such as the ``KeyboardInterrupt``
+#: a signal handler raises inside it (which CasADi swallows): not a grid too coarse, so the
+#: ladder stops there instead of retrying on a finer grid or cold.
+ABORTED = "NonIpopt_Exception_Thrown"
+
 
 def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
     """One Ipopt call; an evaluation error becomes a failed result with its reason."""
@@ -261,11 +266,12 @@ def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
 
 
 def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
-    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails,
-    solve again cold from the same primal point (a warm start with active bounds can fail
-    Ipopt's restoration)."""
+    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails
+    (other than :data:`ABORTED`), solve again cold from the same primal point (a warm start
+    with active bounds can fail Ipopt's restoration)."""
     result = run_ipopt(solvers, arguments, start)
-    if start != COLD and not result.stats["solver_success"]:
+    failed = not result.stats["solver_success"] and result.stats["return_status"] != ABORTED
+    if start != COLD and failed:
         cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
         retry = run_ipopt(solvers, cold, COLD)
         retry.stats["wall_time"] += result.stats["wall_time"]
@@ -377,7 +383,8 @@ def refinement(
     ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level;
     ``stats["levels"]`` lists ``(intervals, final time, status, iterations)`` of each. The
     accepted solution carries ``stats["error_estimate"]`` (that relative change) and
-    ``extras["coarser"]``. A failed first level is retried on twice the intervals; a failure
+    ``extras["coarser"]``. A failed first level is retried on twice the intervals (unless an
+    exception ended its solve, :data:`ABORTED`); a failure
     after a solved level ends the ladder with its status; no level within
     ``options.max_intervals`` meeting the accuracy gives ``Status.NOT_CONVERGED``.
     ``accuracy = 0`` accepts the first (verified) level.
@@ -388,7 +395,8 @@ def refinement(
         levels.append((intervals, solution.final_time, str(solution.status), solution.iterations))
         solution.stats["levels"] = list(levels)
         if not solution.success:
-            if coarse is not None or intervals * 2 > options.max_intervals:
+            aborted = solution.stats.get("return_status") == ABORTED
+            if aborted or coarse is not None or intervals * 2 > options.max_intervals:
                 return solution
             intervals *= 2  # a grid too coarse for the first guess: try a finer one
             continue
