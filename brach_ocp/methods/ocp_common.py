@@ -19,7 +19,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from brach_ocp.cache import bounded_cache
+from brach_ocp.cache import bounded_cache, charged
 from brach_ocp.methods.direct import NlpResult, ipopt_options
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
@@ -190,33 +190,42 @@ def resimulate(
     controls: np.ndarray,
     duration: float,
 ) -> np.ndarray:
-    """Scaled end state from the scaled ``first`` state under the solved control.
+    """Scaled end state from the scaled ``first`` state under the solved control, the
+    intervals chained in one call (``mapaccum``).
 
     ``controls`` has shape ``(intervals, n_u, d)``: each interval's values at ``roots``
     (physical units); the mesh is uniform and ``duration`` is in physical units.
     """
     model, scaling = problem.model, Scaling.numeric(problem)
-    integrator = interval_integrator(model, roots)
     intervals = controls.shape[0]
     dt = duration / intervals
-    state = np.asarray(first, dtype=float)
-    for k in range(intervals):
-        parameters = np.concatenate(
-            [
-                controls[k].ravel(order="F"),
-                [k * dt, dt],
-                problem.parameter_vector,
-                scaling.state_offset,
-                scaling.state_scale,
-            ]
-        )
-        state = np.array(integrator(x0=state, p=parameters)["xf"]).ravel()
-    return state
+    parameters = np.column_stack(
+        [
+            np.concatenate(
+                [
+                    controls[k].ravel(order="F"),
+                    [k * dt, dt],
+                    problem.parameter_vector,
+                    scaling.state_offset,
+                    scaling.state_scale,
+                ]
+            )
+            for k in range(intervals)
+        ]
+    )
+    chained = interval_integrator(model, roots).mapaccum(intervals)
+    ends = chained(x0=np.asarray(first, dtype=float), p=parameters)["xf"]
+    return np.array(ends)[:, -1]
 
 
 #: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
 #: same transcription.
 COLD, WARM = "cold", "warm"
+
+#: Ipopt's return status when an exception ended the solve, such as the ``KeyboardInterrupt``
+#: a signal handler raises inside it (which CasADi swallows): not a grid too coarse, so the
+#: ladder stops there instead of retrying on a finer grid or cold.
+ABORTED = "NonIpopt_Exception_Thrown"
 
 
 def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
@@ -257,11 +266,12 @@ def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
 
 
 def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
-    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails,
-    solve again cold from the same primal point (a warm start with active bounds can fail
-    Ipopt's restoration)."""
+    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails
+    (other than :data:`ABORTED`), solve again cold from the same primal point (a warm start
+    with active bounds can fail Ipopt's restoration)."""
     result = run_ipopt(solvers, arguments, start)
-    if start != COLD and not result.stats["solver_success"]:
+    failed = not result.stats["solver_success"] and result.stats["return_status"] != ABORTED
+    if start != COLD and failed:
         cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
         retry = run_ipopt(solvers, cold, COLD)
         retry.stats["wall_time"] += result.stats["wall_time"]
@@ -282,26 +292,43 @@ class Solvers:
     """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
     ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1)."""
 
-    def __init__(self, name: str, nlp: dict, tol: float, max_iter: int) -> None:
+    def __init__(
+        self,
+        name: str,
+        nlp: dict,
+        tol: float,
+        max_iter: int,
+        options: dict | None = None,
+        warm_options: dict | None = None,
+        owner: object = None,
+    ) -> None:
         self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
+        self._owner = owner  # the cached transcription whose memory these solvers add to
+        self._options, self._warm_options = options or {}, warm_options or {}
         self._built: dict[str, ca.Function] = {}
 
     def __getitem__(self, start: str) -> ca.Function:
         if start not in self._built:
-            options = ipopt_options(self._tol, self._max_iter, start != COLD)
-            self._built[start] = ca.nlpsol(
-                f"{self._name}_{start}",
-                "ipopt",
-                self._nlp,
-                options | EXACT_BOUNDS,
-            )
+            options = ipopt_options(self._tol, self._max_iter, start != COLD) | EXACT_BOUNDS
+            options |= self._options | (self._warm_options if start != COLD else {})
+            with charged(self._owner):
+                self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
         return self._built[start]
 
 
-def make_solvers(name: str, nlp: dict, tol: float, max_iter: int) -> Solvers:
-    """The lazily built Ipopt solvers of one NLP (``direct.ipopt_options`` and
-    :data:`EXACT_BOUNDS`)."""
-    return Solvers(name, nlp, tol, max_iter)
+def make_solvers(
+    name: str,
+    nlp: dict,
+    tol: float,
+    max_iter: int,
+    options: dict | None = None,
+    warm_options: dict | None = None,
+    owner: object = None,
+) -> Solvers:
+    """The lazily built Ipopt solvers of one NLP: ``direct.ipopt_options``,
+    :data:`EXACT_BOUNDS` and the transcription's own nlpsol ``options`` (all solvers) and
+    ``warm_options`` (the warm ones); their memory is charged to the cached ``owner``."""
+    return Solvers(name, nlp, tol, max_iter, options, warm_options, owner)
 
 
 def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
@@ -360,7 +387,8 @@ def refinement(
     ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level;
     ``stats["levels"]`` lists ``(intervals, final time, status, iterations)`` of each. The
     accepted solution carries ``stats["error_estimate"]`` (that relative change) and
-    ``extras["coarser"]``. A failed first level is retried on twice the intervals; a failure
+    ``extras["coarser"]``. A failed first level is retried on twice the intervals (unless an
+    exception ended its solve, :data:`ABORTED`); a failure
     after a solved level ends the ladder with its status; no level within
     ``options.max_intervals`` meeting the accuracy gives ``Status.NOT_CONVERGED``.
     ``accuracy = 0`` accepts the first (verified) level.
@@ -371,7 +399,8 @@ def refinement(
         levels.append((intervals, solution.final_time, str(solution.status), solution.iterations))
         solution.stats["levels"] = list(levels)
         if not solution.success:
-            if coarse is not None or intervals * 2 > options.max_intervals:
+            aborted = solution.stats.get("return_status") == ABORTED
+            if aborted or coarse is not None or intervals * 2 > options.max_intervals:
                 return solution
             intervals *= 2  # a grid too coarse for the first guess: try a finer one
             continue

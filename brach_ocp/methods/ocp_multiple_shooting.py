@@ -110,7 +110,7 @@ class OcpMultipleShooting:
         if path_constraints:
             g.add_expression("path", self._path(nodes, controls, duration, p))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        self._solvers = make_solvers("ocp_shooting", nlp, grid.tol, grid.max_iter)
+        self._solvers = make_solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, owner=self)
 
     def _physical(self, zeta, coefficients, s, p):
         """Physical state and control at local time ``s`` of an interval."""
