@@ -1,7 +1,7 @@
 """Physics of a point-mass aircraft in the vertical plane, as CasADi expressions.
 
 * :mod:`~brach_ocp.aircraft.atmosphere` -- constant, exponential and 1976 standard atmospheres;
-* :mod:`~brach_ocp.aircraft.tables` -- 1-D and 2-D tables as smooth B-spline interpolants;
+* :mod:`~brach_ocp.aircraft.tables` -- 1-D and 2-D tables as smooth cubic splines in SX;
 * :mod:`~brach_ocp.aircraft.aerodynamics` -- lift and drag from a parabolic polar;
 * :mod:`~brach_ocp.aircraft.propulsion` -- thrust and fuel-flow models;
 * :mod:`~brach_ocp.aircraft.dynamics` -- the equations of motion and derived quantities;
