@@ -410,7 +410,10 @@ def bench_memory() -> None:
     label = f"{MEMORY_SAMPLE} random problems x {'/'.join(MEMORY_METHODS)}"
     row(f"{label}: baseline RSS (no cache)", baseline / mb, "MB", "")
     row(f"{label}: cache budget", info.budget / mb, "MB", "")
-    row(f"{label}: peak RSS", peak / mb, "MB", f"<= {(baseline + info.budget) / mb:.0f}")
+    row(f"{label}: peak RSS", peak / mb, "MB", "")
+    # the caches hold at most the budget; on top of it the process needs the working memory of
+    # the build or solve in progress (Ipopt, MUMPS, temporary expression graphs)
+    row(f"{label}: peak RSS - baseline - budget", (peak - baseline - info.budget) / mb, "MB", "")
     row(f"{label}: final RSS", cache.resident_bytes() / mb, "MB", "")
     row(f"{label}: cached entries", info.entries, "entries", "")
     row(f"{label}: estimated cache size", info.bytes / mb, "MB", f"<= {info.budget / mb:.0f}")
