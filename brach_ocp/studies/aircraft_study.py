@@ -38,6 +38,7 @@ from brach_ocp.aircraft.glider import sailplane_glide_problem
 from brach_ocp.methods.ocp_api import OCP_METHODS, ocp_options, solve_ocp
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution
+from brach_ocp.studies.compare import cubic_interp
 from brach_ocp.studies.config_yaml import load_yaml, read_config_text
 from brach_ocp.studies.signals import raise_if_interrupted
 
@@ -254,6 +255,55 @@ def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
         writer.writerows(rows)
 
 
+#: Agreement of a run with a reference run of the same problem (docs/aircraft.md §5): the
+#: relative final-time difference, then the max norms of the differences of height (m), speed
+#: (m/s), flight-path angle (deg) and range (m) along the normalized time ``t / T``.
+PATH_METRICS = ("dt_rel", "max_dh", "max_dv", "max_dgamma_deg", "max_dx")
+#: Path metric -> (state, factor from SI to the metric's unit).
+_PATH_STATES = {
+    "max_dh": ("h", 1.0),
+    "max_dv": ("v", 1.0),
+    "max_dgamma_deg": ("gamma", 1.0 / _DEG),
+    "max_dx": ("x", 1.0),
+}
+
+
+def path_agreement(solution: Solution, reference: Solution) -> dict[str, float]:
+    """How far ``solution`` is from ``reference`` in final time and along the path.
+
+    Both runs share the phase ``t ∈ [0, T]``, so the paths are compared along the normalized
+    time ``τ = t / T`` of each (docs/aircraft.md §5): on the samples of the run with fewer
+    samples, where the other run is evaluated by local cubic interpolation of its own samples
+    (:func:`~brach_ocp.studies.compare.cubic_interp`).
+
+    Parameters
+    ----------
+    solution, reference : Solution
+        Two runs of one aircraft problem (samples ``t``, ``x``, ``h``, ``v``, ``gamma``).
+
+    Returns
+    -------
+    dict of str to float
+        :data:`PATH_METRICS`: ``dt_rel = |T - T_ref| / T_ref``, ``max_dh`` (m), ``max_dv``
+        (m/s), ``max_dgamma_deg`` (deg) and ``max_dx`` (m); all NaN when either run failed,
+        the path metrics NaN when either has fewer than two samples or times that do not
+        increase.
+    """
+    metrics = dict.fromkeys(PATH_METRICS, math.nan)
+    if not (solution.success and reference.success):
+        return metrics
+    metrics["dt_rel"] = abs(solution.final_time - reference.final_time) / reference.final_time
+    runs = sorted((solution, reference), key=lambda run: len(run.samples["t"]))
+    taus = [np.asarray(run.samples["t"], dtype=float) / run.final_time for run in runs]
+    if any(len(tau) < 2 or not np.all(np.diff(tau) > 0) for tau in taus):
+        return metrics
+    for metric, (name, factor) in _PATH_STATES.items():
+        on_grid = np.asarray(runs[0].samples[name], dtype=float)
+        other = cubic_interp(taus[0], taus[1], np.asarray(runs[1].samples[name], dtype=float))
+        metrics[metric] = float(np.max(np.abs(on_grid - other))) * factor
+    return metrics
+
+
 _SUMMARY = (
     "method",
     "status",
@@ -262,16 +312,16 @@ _SUMMARY = (
     "wall_time",
     "intervals",
     "error_estimate",
-    "dt_rel_vs_first",
+    *(f"{metric}_vs_first" for metric in PATH_METRICS),
     "message",
 )
 
 
 def _summary_row(solution: Solution, first: Solution) -> list[Any]:
-    """One row; ``dt_rel_vs_first`` compares the final time with the config's first method."""
+    """One row; the ``*_vs_first`` columns compare the run with the config's first method
+    (:func:`path_agreement`; empty where a run failed or a metric does not apply)."""
     stats = solution.stats
-    both = solution.success and first.success
-    change = abs(solution.final_time - first.final_time) / first.final_time if both else ""
+    agreement = path_agreement(solution, first)
     return [
         solution.method,
         str(solution.status),
@@ -280,7 +330,7 @@ def _summary_row(solution: Solution, first: Solution) -> list[Any]:
         solution.wall_time,
         stats.get("intervals", ""),
         stats.get("error_estimate", ""),
-        change,
+        *("" if math.isnan(agreement[m]) else agreement[m] for m in PATH_METRICS),
         solution.message,
     ]
 
@@ -351,10 +401,31 @@ def _report(config, solutions: dict[str, Solution], figures: list[Path], out: Pa
             f"{s.stats.get('error_estimate', float('nan')):.1e} |"
         )
     lines.append("")
+    lines += _agreement_table(solutions)
     for figure in figures:
         if figure.suffix == ".png":
             lines += [f"![{figure.stem}]({figure.relative_to(out)})", ""]
     return "\n".join(lines)
+
+
+def _agreement_table(solutions: dict[str, Solution]) -> list[str]:
+    """Markdown lines: each method after the first against the first (:func:`path_agreement`),
+    nothing for a single method."""
+    first, *others = solutions.values()
+    if not others:
+        return []
+    lines = [
+        f"Agreement with `{first.method}` along the normalized time `t / T`:",
+        "",
+        "| method | \\|ΔT\\| / T | max \\|Δh\\| (m) | max \\|Δv\\| (m/s) "
+        "| max \\|Δγ\\| (deg) | max \\|Δx\\| (m) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for solution in others:
+        agreement = path_agreement(solution, first)
+        cells = " | ".join(f"{agreement[m]:.1e}" for m in PATH_METRICS)
+        lines.append(f"| {solution.method} | {cells} |")
+    return [*lines, ""]
 
 
 def _states(values: dict[str, float]) -> str:
