@@ -2,7 +2,15 @@
 
 On a uniform mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a
 decision; each interval is integrated by classical RK4 (``substeps`` steps) under its own
-control, and the end must meet the next node (docs/model.md §2, §9). The control of an
+control, and the end must meet the next node (docs/model.md §2, §9).
+
+With ``lifted`` the RK4 stage states (every point where the dynamics are evaluated, except the
+node itself) are decisions too, bound by the state bounds and tied to their RK4 formula by
+equality constraints (docs/aircraft.md §1): the same discrete solution as plain RK4, but the
+model is evaluated only inside its state bounds. The climb needs it: its take-off run lies on
+``h = 0``, where the thrust table's height clamp makes ``∂f/∂h`` jump, and plain RK4 stages a
+rounding error below the bound see the other derivative, so that Ipopt cycles from 80
+intervals on. The control of an
 interval is the Lagrange polynomial through its values at ``control_points`` Legendre points:
 one point is a piecewise-constant control (final-time error ``O(h²)``); more points give a
 piecewise polynomial (discontinuous at the nodes) and a faster convergence. Path constraints
@@ -50,6 +58,9 @@ class OcpMultipleShootingOptions:
         Control values per interval (1: piecewise constant), 1 to 9.
     substeps : int
         RK4 steps per interval.
+    lifted : bool
+        RK4 stage states as bounded decisions (module docstring); about 16 times the NLP
+        variables of plain shooting at 4 substeps.
     tol, max_iter, accuracy, max_intervals, verify_tol
         As for :class:`~brach_ocp.methods.ocp_collocation.OcpCollocationOptions`.
     """
@@ -57,6 +68,7 @@ class OcpMultipleShootingOptions:
     intervals: int = bounded(20, 1, 5000)
     control_points: int = bounded(1, 1, 9)
     substeps: int = bounded(4, 1, 1000)
+    lifted: bool = False
     tol: float = bounded(1e-8, 1e-14, 1e-2)
     max_iter: int = bounded(500, 1, 100000)
     accuracy: float = bounded(1e-8, 0.0, 1.0)
@@ -71,6 +83,7 @@ class ShootingGrid:
     intervals: int
     control_points: int
     substeps: int
+    lifted: bool
     tol: float
     max_iter: int
 
@@ -98,15 +111,20 @@ class OcpMultipleShooting:
         n, nz, nu, d = grid.intervals, len(model.states), len(model.controls), len(self.roots)
         v = self.variables = Layout()
         nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
+        stages = ca.MX(nz, 0)
+        if grid.lifted:
+            stages = v.add_expression("stages", ca.MX.sym("stages", nz, n * self.lifted))
         controls = v.add_expression("controls", ca.MX.sym("controls", nu * d, n))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
         p = ca.MX.sym("p", len(model.parameters))
         starts = ca.DM(np.arange(n).reshape(1, -1) / n)
-        ends, costs = self._interval().map(n, "thread", 2)(
-            nodes[:, :n], controls, duration, p, starts
+        ends, defects, costs = self._interval().map(n, "thread", 2)(
+            nodes[:, :n], ca.reshape(stages, nz * self.lifted, n), controls, duration, p, starts
         )
         g = self.constraints = Layout()
         g.add_expression("continuity", nodes[:, 1:] - ends)
+        if grid.lifted:
+            g.add_expression("stages", defects)
         if path_constraints:
             g.add_expression("path", self._path(nodes, controls, duration, p))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
@@ -121,10 +139,34 @@ class OcpMultipleShooting:
         z = scaling.state_offset + scaling.state_scale * zeta
         return z, scaling.control_offset + scaling.control_scale * u, scaling
 
+    @property
+    def lifted(self) -> int:
+        """Lifted stage states per interval: four per RK4 step less the node, or none."""
+        return 4 * self.grid.substeps - 1 if self.grid.lifted else 0
+
+    def _stage_offsets(self) -> np.ndarray:
+        """Local times ``s ∈ [0, 1]`` of the lifted stages of an interval, in their order."""
+        m = self.grid.substeps
+        offsets = [(k + c) / m for k in range(m) for c in (0.0, 0.5, 0.5, 1.0)]
+        return np.array(offsets[1:])
+
     def _interval(self) -> ca.Function:
-        """``(ζ_k, U_k, Θ, p, τ_k) -> (ζ at the interval's end, ∫ L dt / t_ref)`` by RK4."""
+        """``(ζ_k, Y_k, U_k, Θ, p, τ_k) -> (ζ at the interval's end, stage defects,
+        ∫ L dt / t_ref)`` by RK4 on the lifted stages ``Y_k``."""
         model, n, m = self.model, self.grid.intervals, self.grid.substeps
-        zeta = ca.SX.sym("z", len(model.states))
+        nz = len(model.states)
+        zeta = ca.SX.sym("z", nz)
+        lifted = ca.SX.sym("y", nz * self.lifted)
+        variables = iter(ca.vertsplit(lifted, nz) if self.lifted else ())
+        defects = []
+
+        def point(formula):
+            """The state where the dynamics are evaluated: ``formula`` or a lifted stage."""
+            if not self.lifted:
+                return formula
+            stage = next(variables)
+            defects.append(stage - formula)
+            return stage
         coefficients = ca.SX.sym("u", len(model.controls) * len(self.roots))
         duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
 
@@ -138,13 +180,19 @@ class OcpMultipleShooting:
         state, cost, step = zeta, 0, 1.0 / m
         for k in range(m):
             s = k * step
+            if k:
+                state = point(state)
             k1, j1 = rate(state, s)
-            k2, j2 = rate(state + 0.5 * step * k1, s + 0.5 * step)
-            k3, j3 = rate(state + 0.5 * step * k2, s + 0.5 * step)
-            k4, j4 = rate(state + step * k3, s + step)
+            k2, j2 = rate(point(state + 0.5 * step * k1), s + 0.5 * step)
+            k3, j3 = rate(point(state + 0.5 * step * k2), s + 0.5 * step)
+            k4, j4 = rate(point(state + step * k3), s + step)
             state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             cost = cost + step / 6 * (j1 + 2 * j2 + 2 * j3 + j4)
-        return ca.Function("shoot", [zeta, coefficients, duration, p, tau0], [state, cost])
+        return ca.Function(
+            "shoot",
+            [zeta, lifted, coefficients, duration, p, tau0],
+            [state, ca.vertcat(*defects), cost],
+        )
 
     def _path(self, nodes, controls, duration, p) -> ca.MX:
         """Path constraints at every node (the last with the last interval's control)."""
@@ -180,12 +228,11 @@ class OcpMultipleShooting:
             nodes = np.tile(b["states"][side][:, None], (1, n + 1))
             nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
             controls = np.tile(b["controls"][side], len(self.roots))[:, None]
-            sides.append(
-                self.variables.pack(
-                    {"nodes": nodes, "controls": controls, "duration": b["duration"][side]}
-                )
-            )
-        count = len(self.model.states) * n
+            blocks = {"nodes": nodes, "controls": controls}
+            if self.lifted:
+                blocks["stages"] = np.tile(b["states"][side][:, None], (1, n * self.lifted))
+            sides.append(self.variables.pack(blocks | {"duration": b["duration"][side]}))
+        count = len(self.model.states) * n * (1 + self.lifted)
         lower = [np.zeros(count), np.tile([c.lower for c in self.path_constraints], n + 1)]
         upper = [np.zeros(count), np.tile([c.upper for c in self.path_constraints], n + 1)]
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
@@ -199,18 +246,27 @@ class OcpMultipleShooting:
         """The ``coarse`` level interpolated in ``τ``, or the linear guess."""
         n, nu = self.grid.intervals, len(self.model.controls)
         tau_nodes, tau_u = np.linspace(0.0, 1.0, n + 1), self._control_tau().ravel(order="F")
+        tau_stages = ((np.arange(n)[:, None] + self._stage_offsets()[None, :]) / n).ravel()
         if coarse is not None and "scaled" in coarse.extras:
             scaled = coarse.extras["scaled"]
-            nodes = np.vstack([np.interp(tau_nodes, scaled["tau"], r) for r in scaled["states"]])
+
+            def states_at(tau):
+                return np.vstack([np.interp(tau, scaled["tau"], r) for r in scaled["states"]])
+
+            nodes, stages = states_at(tau_nodes), states_at(tau_stages)
             controls = np.vstack([np.interp(tau_u, scaled["tau"], r) for r in scaled["controls"]])
             duration = scaled["duration"]
         else:
             nodes, _, duration = linear_guess(problem, tau_nodes)
+            stages, _, _ = linear_guess(problem, tau_stages)
             _, controls, _ = linear_guess(problem, tau_u)
         per_interval = controls.reshape(nu, len(self.roots), n, order="F").reshape(
             nu * len(self.roots), n
         )
-        return self.variables.pack({"nodes": nodes, "controls": per_interval, "duration": duration})
+        blocks = {"nodes": nodes, "controls": per_interval, "duration": duration}
+        if self.lifted:
+            blocks["stages"] = stages
+        return self.variables.pack(blocks)
 
     def solve(self, problem: OcpProblem, warm: Solution | None, coarse: Solution | None):
         """Solve ``problem`` (warm start as in the collocation transcription)."""
@@ -315,6 +371,7 @@ class OcpMultipleShootingMethod:
                 intervals,
                 options.control_points,
                 options.substeps,
+                options.lifted,
                 options.tol,
                 options.max_iter,
             )
