@@ -167,6 +167,7 @@ class OcpMultipleShooting:
             stage = next(variables)
             defects.append(stage - formula)
             return stage
+
         coefficients = ca.SX.sym("u", len(model.controls) * len(self.roots))
         duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
 
