@@ -113,13 +113,18 @@ class OcpMultipleShooting:
         nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
         stages = ca.MX(nz, 0)
         if grid.lifted:
-            stages = v.add_expression("stages", ca.MX.sym("stages", nz, n * self.lifted))
+            stages = v.add_expression("stages", ca.MX.sym("stages", nz, n * self.lifted_stages))
         controls = v.add_expression("controls", ca.MX.sym("controls", nu * d, n))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
         p = ca.MX.sym("p", len(model.parameters))
         starts = ca.DM(np.arange(n).reshape(1, -1) / n)
         ends, defects, costs = self._interval().map(n, "thread", 2)(
-            nodes[:, :n], ca.reshape(stages, nz * self.lifted, n), controls, duration, p, starts
+            nodes[:, :n],
+            ca.reshape(stages, nz * self.lifted_stages, n),
+            controls,
+            duration,
+            p,
+            starts,
         )
         g = self.constraints = Layout()
         g.add_expression("continuity", nodes[:, 1:] - ends)
@@ -140,7 +145,7 @@ class OcpMultipleShooting:
         return z, scaling.control_offset + scaling.control_scale * u, scaling
 
     @property
-    def lifted(self) -> int:
+    def lifted_stages(self) -> int:
         """Lifted stage states per interval: four per RK4 step less the node, or none."""
         return 4 * self.grid.substeps - 1 if self.grid.lifted else 0
 
@@ -156,13 +161,13 @@ class OcpMultipleShooting:
         model, n, m = self.model, self.grid.intervals, self.grid.substeps
         nz = len(model.states)
         zeta = ca.SX.sym("z", nz)
-        lifted = ca.SX.sym("y", nz * self.lifted)
-        variables = iter(ca.vertsplit(lifted, nz) if self.lifted else ())
+        lifted = ca.SX.sym("y", nz * self.lifted_stages)
+        variables = iter(ca.vertsplit(lifted, nz) if self.lifted_stages else ())
         defects = []
 
         def point(formula):
             """The state where the dynamics are evaluated: ``formula`` or a lifted stage."""
-            if not self.lifted:
+            if not self.lifted_stages:
                 return formula
             stage = next(variables)
             defects.append(stage - formula)
@@ -230,10 +235,10 @@ class OcpMultipleShooting:
             nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
             controls = np.tile(b["controls"][side], len(self.roots))[:, None]
             blocks = {"nodes": nodes, "controls": controls}
-            if self.lifted:
-                blocks["stages"] = np.tile(b["states"][side][:, None], (1, n * self.lifted))
+            if self.lifted_stages:
+                blocks["stages"] = np.tile(b["states"][side][:, None], (1, n * self.lifted_stages))
             sides.append(self.variables.pack(blocks | {"duration": b["duration"][side]}))
-        count = len(self.model.states) * n * (1 + self.lifted)
+        count = len(self.model.states) * n * (1 + self.lifted_stages)
         lower = [np.zeros(count), np.tile([c.lower for c in self.path_constraints], n + 1)]
         upper = [np.zeros(count), np.tile([c.upper for c in self.path_constraints], n + 1)]
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
@@ -265,7 +270,7 @@ class OcpMultipleShooting:
             nu * len(self.roots), n
         )
         blocks = {"nodes": nodes, "controls": per_interval, "duration": duration}
-        if self.lifted:
+        if self.lifted_stages:
             blocks["stages"] = stages
         return self.variables.pack(blocks)
 
