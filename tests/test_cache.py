@@ -70,19 +70,23 @@ def test_charged_adds_what_is_built_on_first_use(budget):
     assert len(extra) == 2 * MB
 
 
+#: Above the 12 MB of the largest transcription of the test below, below the 24 MB of all four.
+SMALL_BUDGET_MB = 16.0
+
+
 def test_solver_caches_stay_within_a_small_budget_and_still_solve(budget):
-    budget(40.0)
+    budget(SMALL_BUDGET_MB)
     problem = bo.Problem.paper(drag="linear", c=0.01)
-    for intervals in (10, 20, 40):  # levels 10+20, 20+40, 40+80 (about 0.45 MB per interval)
+    for intervals in (10, 20, 40, 80):  # one level each (about 0.15 MB per interval)
         solution = bo.solve(problem, "collocation", intervals=intervals)
         assert solution.success
         assert solution.final_time == pytest.approx(10.4305917783, rel=1e-9)
         info = cache.cache_info()
         assert info.bytes <= info.budget
     assert cache.cache_info().evictions > 0
-    # every transcription costs memory: none is charged nothing
-    assert min(cache.entry_sizes()) > 0
-    assert collocation_transcription.cache_info().budget == 40 * MB
+    # a transcription costs memory: the 80-interval one, kept last, is charged megabytes
+    assert max(cache.entry_sizes()) > MB
+    assert collocation_transcription.cache_info().budget == SMALL_BUDGET_MB * MB
 
 
 def test_the_budget_comes_from_the_environment(monkeypatch):

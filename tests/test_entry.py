@@ -39,7 +39,7 @@ def catches_sigterm(pid: int) -> bool:
 def config(tmp_path_factory) -> Path:
     data = {
         "problem": {"x0": 0, "y0": 3000, "x1": 2000, "y1": 3000, "v0": 200, "g": 9.81},
-        "sweeps": [{"drag": "linear", "c": {"linspace": [0.0, 0.03], "count": 200}}],
+        "sweeps": [{"drag": "linear", "c": {"linspace": [0.0, 0.03], "count": 3000}}],
         "methods": {"collocation": {"intervals": 10}},
         "figures": [],
     }
