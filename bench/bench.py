@@ -44,13 +44,13 @@ def row(name: str, value: float, unit: str, bar: str) -> None:
     print(f"{name:<58} {value:>12.4g} {unit:<8} {bar}")
 
 
-#: The grid every default solve of the paper's cases ends on (two levels: 10, then 20).
+#: A 20-interval collocation grid (the build-time figure).
 DEFAULT_GRID = Grid("graph", 20, 3, "legendre", 1e-10, 500)
 #: Labels and options of the two ways of solving: one NLP on the default grid, or the default
 #: accuracy control (a coarse level and the default grid, their change as the error estimate).
 SOLVE_MODES = (
     ("one NLP on the 20-interval grid, accuracy=0", {"intervals": 20, "accuracy": 0.0}),
-    ("default: levels 10 and 20, accuracy 1e-8", {}),
+    ("default accuracy 1e-8: one level where its estimate allows", {}),
 )
 
 
@@ -61,11 +61,13 @@ def cpu_ms(function: Callable[[], object]) -> float:
     return (time.process_time() - start) * 1e3
 
 
-#: One fresh process: import, then time the first call (``{call}``) in CPU ms.
+#: One fresh process: import (brach_ocp's lazy modules included), then time the first call
+#: (``{call}``) in CPU ms.
 FIRST_CALL = """
 import sys, time
 sys.path.insert(0, {bench!r})
 import brach_ocp as bo
+import brach_ocp.api
 from plain_script import PlainScript
 problem = bo.Problem.paper(drag="constant", c=2.0)
 start = time.process_time()
@@ -74,18 +76,17 @@ print((time.process_time() - start) * 1e3)
 """
 
 
-def first_call_ms(call: str, repeats: int = 5) -> float:
-    """Median CPU time of ``call`` as the first solve in a new process."""
+def first_call_ms(call: str) -> float:
+    """CPU time of ``call`` as the first solve in a new process."""
     code = FIRST_CALL.format(bench=str(BENCH), call=call)
-    times = [
-        float(
-            subprocess.run(
-                [sys.executable, "-c", code], capture_output=True, text=True, check=True
-            ).stdout.split()[-1]
-        )
-        for _ in range(repeats)
-    ]
-    return statistics.median(times)
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(run.stdout.split()[-1])
+
+
+def first_calls_ms(ours: str, plain: str, repeats: int = 7) -> tuple[float, float]:
+    """Medians of ``ours`` and ``plain`` as first calls, run in turn (the speed drifts)."""
+    pairs = [(first_call_ms(ours), first_call_ms(plain)) for _ in range(repeats)]
+    return statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs)
 
 
 def ratio_row(name: str, ours: float, plain: float) -> None:
@@ -102,13 +103,13 @@ def bench_peer() -> None:
     print(f"{'call':<58} {'brach-ocp':>12} {'plain':>12}")
     ratio_row(
         "first solve in a process (build + solve), default",
-        first_call_ms("bo.solve(problem)"),
-        first_call_ms("PlainScript('constant', 20).solve(2.0)"),
+        *first_calls_ms("bo.solve(problem)", "PlainScript('constant', 20).solve(2.0)"),
     )
     ratio_row(
         "first solve in a process, 40 intervals",
-        first_call_ms("bo.solve(problem, intervals=40)"),
-        first_call_ms("PlainScript('constant', 40).solve(2.0)"),
+        *first_calls_ms(
+            "bo.solve(problem, intervals=40)", "PlainScript('constant', 40).solve(2.0)"
+        ),
     )
     problems = [bo.Problem.paper(drag="constant", c=c) for c in np.linspace(1.0, 3.0, 11)]
     script = PlainScript("constant", 20)
@@ -194,7 +195,10 @@ def bench_direct() -> None:
 
 
 def bench_indirect() -> None:
-    """Indirect method (system (24)-(25) of docs/model.md): solves warm-started along a sweep."""
+    """Indirect method (system (24)-(25) of docs/model.md): the first solve in a process
+    against collocation's, and solves warm-started along a sweep."""
+    indirect, collocation = first_calls_ms("bo.solve(problem, 'indirect')", "bo.solve(problem)")
+    row("indirect first solve in a process / collocation's, CPU", indirect / collocation, "", "<=3")
     for law, coefficients in (
         ("linear", np.linspace(0.005, 0.025, 11)),
         ("quadratic", np.linspace(2.5e-5, 1.25e-4, 11)),
@@ -210,7 +214,7 @@ def bench_indirect() -> None:
             f"indirect solve warm-started from previous c ({law}), median",
             statistics.median(times) * 1e3,
             "ms",
-            "<= 20",
+            "<= 10",
         )
 
 
