@@ -260,35 +260,9 @@ class CollocationTranscription(DirectTranscription):
         blocks = {"nodes": nodes, "inner": inner, "controls": controls, "duration": duration}
         return self.variables.pack(blocks)
 
-    def solve(
-        self,
-        problem: Problem,
-        method: str,
-        warm: Solution | None,
-        mesh: np.ndarray | None = None,
-        coarse: Solution | None = None,
-    ) -> Solution:
-        """Solve ``problem`` on ``mesh`` (uniform by default).
-
-        ``warm`` gives a primal-dual warm start when it (or its coarser level) came from this
-        transcription; otherwise the start is ``coarse`` or ``warm`` interpolated onto the
-        mesh, or the cycloid.
-        """
-        unsupported = self.form.unsupported(problem)
-        if unsupported:
-            return failure(problem, method, Status.UNSUPPORTED, unsupported)
-        n = self.grid.intervals
-        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
-        parameters = np.concatenate([problem.parameters, mesh])
-        lower, upper = self.bounds(problem)
-        start = self.matching_start(warm)
-        if start is not None:
-            duals = (start.lam_w, start.lam_g)
-            result = self.run(problem, lower, upper, start.w, duals, parameters)
-        else:
-            guess = self.initial_guess(problem, mesh, coarse or warm)
-            result = self.run(problem, lower, upper, guess, parameters=parameters)
-        return self._solution(problem, method, result, mesh)
+    def guess_source(self, coarse: Solution | None, warm: Solution | None) -> Solution | None:
+        """Any collocation solution of this form interpolates: ``coarse``, else ``warm``."""
+        return coarse or warm
 
     @property
     def key(self) -> tuple:

@@ -14,7 +14,7 @@ from brach_ocp.cache import charged
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form, preferred_forms
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 #: Relative margin within which a bound counts as active.
 ACTIVE_MARGIN = 1e-3
@@ -111,6 +111,40 @@ class DirectTranscription:
                     name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
                 )
         return self._solvers[warm]
+
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default).
+
+        ``warm`` gives a primal-dual warm start when it (or its coarser level) came from this
+        transcription; otherwise the start is :meth:`guess_source` interpolated onto the mesh,
+        or the cycloid. The subclass provides ``bounds``, ``initial_guess`` and ``_solution``.
+        """
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
+        parameters = np.concatenate([problem.parameters, mesh])
+        lower, upper = self.bounds(problem)
+        start = self.matching_start(warm)
+        if start is not None:
+            duals = (start.lam_w, start.lam_g)
+            result = self.run(problem, lower, upper, start.w, duals, parameters)
+        else:
+            guess = self.initial_guess(problem, mesh, self.guess_source(coarse, warm))
+            result = self.run(problem, lower, upper, guess, parameters=parameters)
+        return self._solution(problem, method, result, mesh)
+
+    def guess_source(self, coarse: Solution | None, warm: Solution | None) -> Solution | None:
+        """The solution to interpolate a start from: the coarser level of this grid."""
+        return coarse
 
     def matching_start(self, warm: Solution | None) -> WarmStart | None:
         """Primal-dual values of ``warm`` (or of its coarser level) from this transcription

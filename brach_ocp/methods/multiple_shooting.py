@@ -227,32 +227,6 @@ class MultipleShootingTranscription(DirectTranscription):
         controls = np.interp(tau, knots, blocks["controls"][0])[None, :]
         return states, controls, float(blocks["duration"][0, 0])
 
-    def solve(
-        self,
-        problem: Problem,
-        method: str,
-        warm: Solution | None,
-        mesh: np.ndarray | None = None,
-        coarse: Solution | None = None,
-    ) -> Solution:
-        """Solve for ``problem`` on ``mesh`` (uniform by default), warm-started from ``warm``
-        (or its coarser level) when it came from this grid, else from ``coarse`` or the cycloid."""
-        unsupported = self.form.unsupported(problem)
-        if unsupported:
-            return failure(problem, method, Status.UNSUPPORTED, unsupported)
-        n = self.grid.intervals
-        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
-        parameters = np.concatenate([problem.parameters, mesh])
-        lower, upper = self.bounds(problem)
-        start = self.matching_start(warm)
-        if start is not None:
-            duals = (start.lam_w, start.lam_g)
-            result = self.run(problem, lower, upper, start.w, duals, parameters)
-        else:
-            guess = self.initial_guess(problem, mesh, coarse)
-            result = self.run(problem, lower, upper, guess, parameters=parameters)
-        return self._solution(problem, method, result, mesh)
-
     @property
     def key(self) -> tuple:
         """Identity of this transcription (form, model and grid)."""
