@@ -198,7 +198,9 @@ def build_figure(
     # what Figure.tight_layout computes, without leaving a placeholder layout engine on the
     # figure: with one, every savefig draws the figure an extra time before saving it
     layout = TightLayoutEngine(pad=0.4)
-    for _ in range(2):  # the steps after layout change labels, and so the layout
+    layout.execute(figure)
+    if plt.has_pending:  # the steps after layout change labels, and so the layout
+        plt.finish()
         layout.execute(figure)
         plt.finish()
     return figure
@@ -348,6 +350,11 @@ class _Figures:
     def after_layout(self, step: Callable[[], None]) -> None:
         """Run ``step`` once the figure is laid out."""
         self._pending.append(step)
+
+    @property
+    def has_pending(self) -> bool:
+        """Whether steps wait for the layout."""
+        return bool(self._pending)
 
     def finish(self) -> None:
         """Run the steps waiting for the layout (again after each new layout)."""
