@@ -9,9 +9,10 @@ The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` o
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property, partial
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -24,8 +25,8 @@ from brach_ocp.methods.direct import (
     check_direct_result,
     fixed_node_bounds,
     lagrange_matrix,
+    level_mesh,
     multiplier_from_costate,
-    refined_mesh,
     refinement_ladder,
     resimulation_error,
 )
@@ -109,6 +110,16 @@ class CollocationScheme:
 
 #: Problems (end points, v0, g) whose packed bounds and guesses a transcription keeps.
 _BOUNDS_CACHE = 64
+
+
+def _kept(store: dict, key: tuple, make: Callable[[], Any]) -> Any:
+    """``store[key]``, made on first use; the store is emptied once it holds
+    :data:`_BOUNDS_CACHE` entries (a sweep over new geometries does not grow it)."""
+    if key not in store:
+        if len(store) >= _BOUNDS_CACHE:
+            store.clear()
+        store[key] = make()
+    return store[key]
 
 
 def _scaled_of_form(solution: Solution | None, form: str) -> bool:
@@ -214,11 +225,7 @@ class CollocationTranscription(DirectTranscription):
         They depend on the end points, ``v0`` and ``g`` only, so a sweep in ``c`` packs them once.
         """
         key = _geometry(problem)
-        if key not in self._bounds:
-            if len(self._bounds) >= _BOUNDS_CACHE:
-                self._bounds.clear()
-            self._bounds[key] = self._packed_bounds(problem)
-        return self._bounds[key]
+        return _kept(self._bounds, key, lambda: self._packed_bounds(problem))
 
     def _packed_bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         b = fixed_node_bounds(self.form, problem, self.grid.intervals)
@@ -246,11 +253,9 @@ class CollocationTranscription(DirectTranscription):
 
             return self._pack_guess(sample, mesh)
         key = (_geometry(problem), mesh.tobytes())
-        if key not in self._guesses:
-            if len(self._guesses) >= _BOUNDS_CACHE:
-                self._guesses.clear()
-            self._guesses[key] = self._pack_guess(partial(self.form.guess, problem), mesh)
-        return self._guesses[key]
+        return _kept(
+            self._guesses, key, lambda: self._pack_guess(partial(self.form.guess, problem), mesh)
+        )
 
     def _pack_guess(self, sample, mesh: np.ndarray) -> np.ndarray:
         """The NLP vector of ``sample(τ) -> (states, controls, duration)`` on ``mesh``."""
@@ -410,27 +415,69 @@ class Collocation:
         """Solve on meshes refined until the final time meets ``options.accuracy``.
 
         See :func:`~brach_ocp.methods.direct.refinement_ladder`; each finer level places its
-        intervals where the coarser level's re-simulation found the local error.
+        intervals where the coarser level's re-simulation found the local error. If the speed
+        reaches its floor, :func:`time_form_on_finer_meshes` tries again.
         """
+        solution = self._ladder(problem, options, initial_guess)
+        if solution.status is Status.SPEED_LIMIT and options.form != "graph":
+            return time_form_on_finer_meshes(problem, options, solution, self._ladder)
+        return solution
 
+    def _ladder(
+        self, problem: Problem, options: CollocationOptions, initial_guess: Solution | None
+    ) -> Solution:
         def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
             grid = Grid(
                 form, intervals, options.degree, options.points, options.tol, options.max_iter
             )
             transcription = collocation_transcription(problem.time_model, grid)
-            mesh, warm = None, transcription.matching_start(initial_guess)
-            if warm is not None:  # a sweep keeps the mesh of its neighbour: a true warm start
-                mesh = warm.mesh
-            elif coarse is not None:
-                coarse_grid = replace(grid, intervals=len(coarse.warm_start.mesh))
-                mesh = refined_mesh(
-                    coarse.warm_start.mesh,
-                    collocation_transcription(problem.time_model, coarse_grid).error_indicator(
-                        coarse
-                    ),
-                    intervals,
-                    options.degree + 1,
-                )
+
+            def coarser(n: int) -> CollocationTranscription:
+                return collocation_transcription(problem.time_model, replace(grid, intervals=n))
+
+            mesh = level_mesh(transcription, initial_guess, coarse, coarser, options.degree + 1)
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
         return refinement_ladder(problem, options, attempt, single_level=True)
+
+
+#: Factors on ``intervals`` of the first level of the finer time-form meshes tried after the
+#: speed floor was hit.
+SPEED_LIMIT_REFINEMENT = (4, 16)
+
+
+def time_form_on_finer_meshes(
+    problem: Problem,
+    options: CollocationOptions,
+    failed: Solution,
+    ladder: Callable[[Problem, CollocationOptions, Solution | None], Solution],
+) -> Solution:
+    """Collocation in the time form from finer first meshes after ``SPEED_LIMIT``.
+
+    Where the fastest path climbs steeply first and crawls over the top (strong linear drag,
+    for instance), the path needs a near-vertical tangent that the graph form y(x) cannot
+    represent (docs/model.md §3), and on coarse meshes of the time form (§2) the solver is
+    drawn to paths whose speed collapses to the floor, although a path that keeps ``v > 0``
+    exists. The time form is then solved with the first level at 4 and 16 times
+    ``intervals`` (within ``max_intervals``). If every mesh still hits the floor, the answer
+    stays ``SPEED_LIMIT`` with a message that says the problem may still be feasible.
+    """
+    tried = []
+    for factor in SPEED_LIMIT_REFINEMENT:
+        intervals = factor * options.intervals
+        if 2 * intervals > options.max_intervals:
+            break
+        retry = ladder(problem, replace(options, form="time", intervals=intervals), None)
+        tried.append(intervals)
+        retry.stats["speed_limit_retries"] = list(tried)
+        retry.stats["attempts"] = failed.stats.get("attempts", []) + retry.stats.get("attempts", [])
+        if retry.status is not Status.SPEED_LIMIT:
+            return retry
+    meshes = ", ".join(str(n) for n in [options.intervals, *tried])
+    failed.message = (
+        "the speed reaches its floor v -> 0 on every mesh tried (first levels of "
+        f"{meshes} intervals, graph and time form): either no path keeps v > 0 (drag too "
+        "strong or target too high) or one exists and needs a finer mesh; try form='time' "
+        "with more intervals"
+    )
+    return failed

@@ -485,6 +485,30 @@ def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:
     return solution
 
 
+def level_mesh(
+    transcription: DirectTranscription,
+    warm: Solution | None,
+    coarse: Solution | None,
+    coarser: Callable[[int], Any],
+    order: int,
+) -> np.ndarray | None:
+    """The interval widths of one level of :func:`refinement_ladder`.
+
+    Those of a matching warm start (a sweep keeps its neighbour's mesh: a true warm start);
+    else the ``coarse`` level's, refined where its per-interval re-simulation found the local
+    error (``coarser(n)``: the transcription of ``n`` intervals that solved it; ``order``: of
+    that local error in ``h``); else None (uniform).
+    """
+    start = transcription.matching_start(warm)
+    if start is not None:
+        return start.mesh
+    if coarse is None:
+        return None
+    widths = coarse.warm_start.mesh
+    indicator = coarser(len(widths)).error_indicator(coarse)
+    return refined_mesh(widths, indicator, transcription.grid.intervals, order)
+
+
 #: Share of the new intervals spread uniformly whatever the error indicator says.
 UNIFORM_SHARE = 0.2
 

@@ -30,8 +30,8 @@ from brach_ocp.methods.direct import (
     NlpResult,
     check_direct_result,
     fixed_node_bounds,
+    level_mesh,
     multiplier_from_costate,
-    refined_mesh,
     refinement_ladder,
     resimulation_error,
 )
@@ -363,12 +363,13 @@ class MultipleShooting:
         def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
             grid = ShootingGrid.of(options, form, intervals)
             transcription = multiple_shooting_transcription(problem.time_model, grid)
-            mesh, warm = None, transcription.matching_start(initial_guess)
-            if warm is not None:  # a sweep keeps the mesh of its neighbour
-                mesh = warm.mesh
-            elif coarse is not None:
-                indicator = _coarse_transcription(transcription, coarse).error_indicator(coarse)
-                mesh = refined_mesh(coarse.warm_start.mesh, indicator, intervals, ERROR_ORDER)
+
+            def coarser(n: int) -> MultipleShootingTranscription:
+                return multiple_shooting_transcription(
+                    problem.time_model, replace(grid, intervals=n)
+                )
+
+            mesh = level_mesh(transcription, initial_guess, coarse, coarser, ERROR_ORDER)
             return transcription.solve(problem, self.name, initial_guess, mesh, coarse)
 
         return refinement_ladder(problem, options, attempt)
