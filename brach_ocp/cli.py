@@ -397,7 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Without ``argv`` (the program itself: ``sys.argv``), the solvers' stderr stays hidden up
     to the exit of the process, clean-up at exit included.
     """
-    from brach_ocp.entry import raise_if_received
+    from brach_ocp.entry import INTERRUPTED, raise_if_received
     from brach_ocp.studies import console, signals
 
     try:
@@ -416,7 +416,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             hint = "; finished cases are kept: continue with --resume" * resumable
             name = str(interrupt) or "SIGINT"
             stream.write(f"brach-ocp {args.command}: interrupted ({name}){hint}\n")
-            return 130
+            return INTERRUPTED
 
 
 def _run_command(args: argparse.Namespace) -> int:

@@ -15,8 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-#: The signals handled; both end a run alike.
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+from brach_ocp.entry import SIGNALS  # the signals handled; both end a run alike
 
 _received: list[int] = []
 
