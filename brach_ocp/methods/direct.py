@@ -176,46 +176,53 @@ class DirectTranscription:
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
         warm = duals is not None
-        first_call = warm not in self._solved
         solver = self.solver(warm)
-        start = time.perf_counter()
-        try:
-            if first_call:  # Ipopt and its linear solver allocate their memory on the first call
-                self._solved.add(warm)
-                with charged(self):
-                    result = solver(**arguments)
-            else:
-                result = solver(**arguments)
-        except RuntimeError as error:  # an integrator inside the NLP (CVODES) gave up
-            reason = str(error).strip().splitlines()[-1][:200]
-            return NlpResult(
-                w=np.asarray(guess, dtype=float),
-                lam_w=np.zeros(len(lower)),
-                lam_g=np.zeros(self.constraints.size),
-                cost=float("nan"),
-                stats={
-                    "iterations": 0,
-                    "wall_time": time.perf_counter() - start,
-                    "return_status": f"evaluation error: {reason}",
-                    "solver_success": False,
-                    "warm_start": duals is not None,
-                },
-            )
-        wall = time.perf_counter() - start
-        stats = dict(solver.stats())
+        if warm in self._solved:
+            return call_ipopt(solver, arguments, warm)
+        self._solved.add(warm)
+        with charged(self):  # Ipopt and its linear solver allocate their memory on the first call
+            return call_ipopt(solver, arguments, warm)
+
+
+def call_ipopt(solver: ca.Function, arguments: dict[str, Any], warm: bool) -> NlpResult:
+    """One Ipopt call and its record (iterations, wall time, Ipopt's verdict, warm or cold).
+
+    An evaluation error (an integrator inside the NLP, CVODES, gave up) becomes a failed
+    result with its reason, the start point as ``w`` and zero multipliers.
+    """
+    start = time.perf_counter()
+    try:
+        result = solver(**arguments)
+    except RuntimeError as error:
+        reason = str(error).strip().splitlines()[-1][:200]
         return NlpResult(
-            w=np.array(result["x"]).ravel(),
-            lam_w=np.array(result["lam_x"]).ravel(),
-            lam_g=np.array(result["lam_g"]).ravel(),
-            cost=float(result["f"]),
+            w=np.asarray(arguments["x0"], dtype=float),
+            lam_w=np.zeros(solver.size1_out("lam_x")),
+            lam_g=np.zeros(solver.size1_out("lam_g")),
+            cost=float("nan"),
             stats={
-                "iterations": int(stats.get("iter_count", 0)),
-                "wall_time": wall,
-                "return_status": stats.get("return_status", ""),
-                "solver_success": bool(stats.get("success", False)),
-                "warm_start": duals is not None,
+                "iterations": 0,
+                "wall_time": time.perf_counter() - start,
+                "return_status": f"evaluation error: {reason}",
+                "solver_success": False,
+                "warm_start": warm,
             },
         )
+    wall = time.perf_counter() - start
+    stats = solver.stats()
+    return NlpResult(
+        w=np.array(result["x"]).ravel(),
+        lam_w=np.array(result["lam_x"]).ravel(),
+        lam_g=np.array(result["lam_g"]).ravel(),
+        cost=float(result["f"]),
+        stats={
+            "iterations": int(stats.get("iter_count", 0)),
+            "wall_time": wall,
+            "return_status": stats.get("return_status", ""),
+            "solver_success": bool(stats.get("success", False)),
+            "warm_start": warm,
+        },
+    )
 
 
 def check_direct_result(

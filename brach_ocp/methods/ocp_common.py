@@ -11,7 +11,6 @@ duration ``Θ = t_f / t_ref`` over ``τ = t / t_f ∈ [0, 1]``, so ``dζ/dτ = �
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache, charged
-from brach_ocp.methods.direct import NlpResult, ipopt_options
+from brach_ocp.methods.direct import NlpResult, call_ipopt, ipopt_options
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, Status, WarmStart, failure
@@ -229,40 +228,10 @@ ABORTED = "NonIpopt_Exception_Thrown"
 
 
 def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
-    """One Ipopt call; an evaluation error becomes a failed result with its reason."""
-    begin = time.perf_counter()
-    solver = solvers[start]
-    try:
-        result = solver(**arguments)
-    except RuntimeError as error:
-        reason = str(error).strip().splitlines()[-1][:200]
-        return NlpResult(
-            w=np.asarray(arguments["x0"], dtype=float),
-            lam_w=np.array([]),
-            lam_g=np.array([]),
-            cost=math.nan,
-            stats={
-                "iterations": 0,
-                "wall_time": time.perf_counter() - begin,
-                "return_status": f"evaluation error: {reason}",
-                "solver_success": False,
-            },
-        )
-    stats = solver.stats()
-    return NlpResult(
-        w=np.array(result["x"]).ravel(),
-        lam_w=np.array(result["lam_x"]).ravel(),
-        lam_g=np.array(result["lam_g"]).ravel(),
-        cost=float(result["f"]),
-        stats={
-            "iterations": int(stats.get("iter_count", 0)),
-            "wall_time": time.perf_counter() - begin,
-            "return_status": stats.get("return_status", ""),
-            "solver_success": bool(stats.get("success", False)),
-            "warm_start": start != COLD,
-            "start": start,
-        },
-    )
+    """One Ipopt call from ``start`` (:func:`~brach_ocp.methods.direct.call_ipopt`)."""
+    result = call_ipopt(solvers[start], arguments, start != COLD)
+    result.stats["start"] = start
+    return result
 
 
 def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
