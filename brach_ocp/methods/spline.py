@@ -38,7 +38,6 @@ set.
 from __future__ import annotations
 
 import contextlib
-import time
 from dataclasses import dataclass, replace
 from functools import cache
 from typing import Literal
@@ -48,7 +47,13 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache, charged
 from brach_ocp.methods.base import Capabilities, register
-from brach_ocp.methods.direct import ACTIVE_MARGIN, ipopt_options, ipopt_verdict
+from brach_ocp.methods.direct import (
+    ACTIVE_MARGIN,
+    NlpResult,
+    call_ipopt,
+    ipopt_options,
+    ipopt_verdict,
+)
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
@@ -357,18 +362,11 @@ class SplineTranscription:
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
-        solver = self.solver(duals is not None)
-        begin = time.perf_counter()
-        result = solver(**arguments)
-        wall = time.perf_counter() - begin
-        stats = solver.stats()
+        warm_start = duals is not None
+        result = call_ipopt(self.solver(warm_start), arguments, warm_start)
         info = {
-            "iterations": int(stats.get("iter_count", 0)),
-            "wall_time": wall,
-            "return_status": stats.get("return_status", ""),
-            "solver_success": bool(stats.get("success", False)),
+            **result.stats,
             "start": kind,
-            "warm_start": duals is not None,
             "n": self.options.n,
             "substeps": self.options.substeps,
         }
@@ -391,12 +389,12 @@ class SplineTranscription:
             "slope": np.append(steep[0], steep[2, -1]),
         }
 
-    def _solution(self, problem: Problem, method: str, result, info: dict) -> Solution:
+    def _solution(self, problem: Problem, method: str, result: NlpResult, info: dict) -> Solution:
         """The solution, or a failure if Ipopt failed, the speed leans on its floor or the
         re-simulation disagrees with the NLP's RK4."""
-        blocks = self.variables.unpack(result["x"])
+        blocks = self.variables.unpack(result.w)
         samples = self._samples(problem, blocks["ordinates"])
-        cost = float(result["f"])
+        cost = result.cost
         resimulated = samples["t"][-1] * problem.speed_scale / problem.length
         with np.errstate(divide="ignore", invalid="ignore"):  # a failed solve may have J = 0
             info["integration_error"] = float(np.abs(resimulated - cost) / np.abs(cost))
@@ -412,13 +410,7 @@ class SplineTranscription:
             final_time=cost * problem.length / problem.speed_scale,
             lam=None,
             stats=info,
-            warm_start=WarmStart(
-                self.key,
-                np.array(result["x"]).ravel(),
-                np.array(result["lam_x"]).ravel(),
-                np.array(result["lam_g"]).ravel(),
-                "graph",
-            ),
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "graph"),
             extras={
                 "knots": problem.x0 + problem.length * self.knots,
                 "ordinates": problem.y0 + problem.length * blocks["ordinates"].ravel(),
