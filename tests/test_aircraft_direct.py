@@ -211,13 +211,20 @@ def test_negative_mass_and_area_are_refused():
         ParabolicPolar(reference_area=-1.0, lift_slope=5.0, zero_lift_drag=0.01, induced=0)
 
 
-def test_unreachable_target_fails_clearly():
-    """A sailplane cannot glide 5 km and arrive 500 m higher."""
+@pytest.mark.parametrize(
+    ("max_iter", "status", "verdict"),
+    [
+        (200, Status.NOT_CONVERGED, "Maximum_Iterations_Exceeded"),
+        (3000, Status.SOLVER_FAILED, "Infeasible_Problem_Detected"),
+    ],
+)
+def test_unreachable_target_fails_clearly(max_iter, status, verdict):
+    """A sailplane cannot glide 5 km and arrive 500 m higher: stopped at the iteration limit
+    it is not converged, as in every method; given the iterations, Ipopt finds it infeasible."""
     problem = sailplane_glide_problem(target=(5000.0, 1500.0), final_speed=None)
-    solution = solve_ocp(problem, intervals=10, accuracy=0, max_intervals=20, max_iter=200)
-    assert not solution.success
-    assert solution.status is Status.SOLVER_FAILED
-    assert "Ipopt" in solution.message
+    solution = solve_ocp(problem, intervals=10, accuracy=0, max_intervals=20, max_iter=max_iter)
+    assert solution.status is status
+    assert f"Ipopt failed: {verdict}" in solution.message
 
 
 def test_bad_options_name_option_value_and_allowed():

@@ -23,6 +23,7 @@ from brach_ocp.methods.direct import (
     DirectOptions,
     DirectTranscription,
     check_direct_result,
+    failed_nlp,
     fixed_node_bounds,
     lagrange_matrix,
     level_mesh,
@@ -36,7 +37,7 @@ from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart, failure
+from brach_ocp.solution import Solution, Status, WarmStart
 
 
 @dataclass(frozen=True)
@@ -286,8 +287,7 @@ class CollocationTranscription(DirectTranscription):
 
     def _solution(self, problem: Problem, method: str, result, mesh) -> Solution:
         if not result.stats["solver_success"]:
-            message = f"Ipopt failed: {result.stats['return_status']}"
-            return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
+            return failed_nlp(problem, method, result)
         blocks = self.variables.unpack(result.w)
         free_speeds = np.concatenate([blocks["nodes"][-1, 1:], blocks["inner"][-1]])
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])

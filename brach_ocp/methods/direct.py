@@ -92,25 +92,8 @@ class DirectTranscription:
     form: Form
 
     def _finish(self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int) -> None:
-        self._nlp = {
-            "x": self.variables.vector,
-            "p": parameters,
-            "f": cost,
-            "g": self.constraints.vector,
-        }
-        self._settings = (tol, max_iter)
-        self._solvers: dict[bool, ca.Function] = {}
-        self._solved: set[bool] = set()
-
-    def solver(self, warm: bool) -> ca.Function:
-        """The Ipopt solver with cold or warm-start options, built on first use."""
-        if warm not in self._solvers:
-            name = f"{self.form.name}_{'warm' if warm else 'cold'}"
-            with charged(self):  # built on first use: its memory belongs to this entry
-                self._solvers[warm] = ca.nlpsol(
-                    name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
-                )
-        return self._solvers[warm]
+        nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
+        self._solvers = Solvers(self.form.name, nlp, tol, max_iter, owner=self)
 
     def solve(
         self,
@@ -148,16 +131,11 @@ class DirectTranscription:
 
     def matching_start(self, warm: Solution | None) -> WarmStart | None:
         """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
-        (``self.key``).
+        (:func:`matching_start`).
 
         A collocation mesh may differ: it is a parameter, like ``c``; the point stays a good start.
         """
-        candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
-        for candidate in candidates:
-            start = candidate.warm_start if candidate is not None else None
-            if start is not None and start.key == self.key:
-                return start
-        return None
+        return matching_start(self.key, warm)
 
     def run(self, problem: Problem, lower, upper, guess, duals=None, parameters=None) -> NlpResult:
         """Solve the NLP for ``problem`` from ``guess`` (and ``duals = (lam_w, lam_g)``).
@@ -175,13 +153,7 @@ class DirectTranscription:
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
-        warm = duals is not None
-        solver = self.solver(warm)
-        if warm in self._solved:
-            return call_ipopt(solver, arguments, warm)
-        self._solved.add(warm)
-        with charged(self):  # Ipopt and its linear solver allocate their memory on the first call
-            return call_ipopt(solver, arguments, warm)
+        return self._solvers.run(arguments, COLD if duals is None else WARM)
 
 
 def call_ipopt(solver: ca.Function, arguments: dict[str, Any], warm: bool) -> NlpResult:
@@ -223,6 +195,95 @@ def call_ipopt(solver: ca.Function, arguments: dict[str, Any], warm: bool) -> Nl
             "warm_start": warm,
         },
     )
+
+
+#: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
+#: same transcription.
+COLD, WARM = "cold", "warm"
+
+#: Ipopt's return status when an exception ended the solve, such as the ``KeyboardInterrupt``
+#: a signal handler raises inside it (which CasADi swallows): not a grid too coarse, so a
+#: ladder stops there instead of retrying on a finer grid or cold.
+ABORTED = "NonIpopt_Exception_Thrown"
+
+
+class Solvers:
+    """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
+    ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1).
+
+    Every direct transcription holds one. Their memory, and that of Ipopt's first run (when
+    Ipopt and its linear solver allocate), is charged to the cached ``owner``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        nlp: dict,
+        tol: float,
+        max_iter: int,
+        options: dict | None = None,
+        warm_options: dict | None = None,
+        owner: object = None,
+    ) -> None:
+        self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
+        self._owner = owner
+        self._options, self._warm_options = options or {}, warm_options or {}
+        self._built: dict[str, ca.Function] = {}
+        self._run: set[str] = set()
+
+    def __getitem__(self, start: str) -> ca.Function:
+        if start not in self._built:
+            options = ipopt_options(self._tol, self._max_iter, start != COLD) | self._options
+            options |= self._warm_options if start != COLD else {}
+            with charged(self._owner):
+                self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
+        return self._built[start]
+
+    def run(self, arguments: dict[str, Any], start: str) -> NlpResult:
+        """One Ipopt call from ``start`` (:data:`COLD` or :data:`WARM`, :func:`call_ipopt`);
+        the record says which."""
+        solver = self[start]
+        if start in self._run:
+            result = call_ipopt(solver, arguments, start != COLD)
+        else:
+            self._run.add(start)
+            with charged(self._owner):
+                result = call_ipopt(solver, arguments, start != COLD)
+        result.stats["start"] = start
+        return result
+
+
+def warm_or_cold(solvers: Solvers, arguments: dict[str, Any], start: str) -> NlpResult:
+    """Solve from ``start``; if a primal-dual start fails (other than :data:`ABORTED`), solve
+    again cold from the same primal point (a warm start with active bounds can fail Ipopt's
+    restoration). The record adds up both calls."""
+    result = solvers.run(arguments, start)
+    failed = not result.stats["solver_success"] and result.stats["return_status"] != ABORTED
+    if start != COLD and failed:
+        cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
+        retry = solvers.run(cold, COLD)
+        retry.stats["wall_time"] += result.stats["wall_time"]
+        retry.stats["iterations"] += result.stats["iterations"]
+        retry.stats["warm_start_failed"] = result.stats["return_status"]
+        return retry
+    return result
+
+
+def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
+    """The warm start of ``warm`` or of its coarser level made by the transcription ``key``."""
+    candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
+    for candidate in candidates:
+        start = None if candidate is None else candidate.warm_start
+        if start is not None and start.key == key:
+            return start
+    return None
+
+
+def failed_nlp(problem: Problem, method: str, result: NlpResult) -> Solution:
+    """The solution of an unsuccessful Ipopt call: :func:`ipopt_verdict`'s status and reason,
+    with the call's record as ``stats``. Every direct transcription returns this."""
+    status, message = ipopt_verdict(result.stats["return_status"])
+    return failure(problem, method, status, message, **result.stats)
 
 
 def check_direct_result(

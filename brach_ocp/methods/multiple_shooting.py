@@ -29,6 +29,7 @@ from brach_ocp.methods.direct import (
     DirectTranscription,
     NlpResult,
     check_direct_result,
+    failed_nlp,
     fixed_node_bounds,
     level_mesh,
     multiplier_from_costate,
@@ -41,7 +42,7 @@ from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart, failure
+from brach_ocp.solution import Solution, Status, WarmStart
 
 
 @dataclass(frozen=True)
@@ -268,8 +269,7 @@ class MultipleShootingTranscription(DirectTranscription):
 
     def _solution(self, problem: Problem, method: str, result: NlpResult, mesh) -> Solution:
         if not result.stats["solver_success"]:
-            message = f"Ipopt failed: {result.stats['return_status']}"
-            return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)
+            return failed_nlp(problem, method, result)
         blocks = self.variables.unpack(result.w)
         free_speeds = blocks["nodes"][-1, 1:]  # the fixed initial speed may be v0 = 0
         status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])

@@ -18,11 +18,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from brach_ocp.cache import bounded_cache, charged
-from brach_ocp.methods.direct import NlpResult, call_ipopt, ipopt_options
+from brach_ocp.cache import bounded_cache
+from brach_ocp.methods.direct import ABORTED, Solvers
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution, Status, WarmStart, failure
+from brach_ocp.solution import Solution, Status
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,72 +217,11 @@ def resimulate(
     return np.array(ends)[:, -1]
 
 
-#: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
-#: same transcription.
-COLD, WARM = "cold", "warm"
-
-#: Ipopt's return status when an exception ended the solve, such as the ``KeyboardInterrupt``
-#: a signal handler raises inside it (which CasADi swallows): not a grid too coarse, so the
-#: ladder stops there instead of retrying on a finer grid or cold.
-ABORTED = "NonIpopt_Exception_Thrown"
-
-
-def run_ipopt(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
-    """One Ipopt call from ``start`` (:func:`~brach_ocp.methods.direct.call_ipopt`)."""
-    result = call_ipopt(solvers[start], arguments, start != COLD)
-    result.stats["start"] = start
-    return result
-
-
-def warm_or_cold(solvers: Solvers, arguments: dict, start: str) -> NlpResult:
-    """Solve from ``start`` (:data:`COLD` or :data:`WARM`); if a primal-dual start fails
-    (other than :data:`ABORTED`), solve again cold from the same primal point (a warm start
-    with active bounds can fail Ipopt's restoration)."""
-    result = run_ipopt(solvers, arguments, start)
-    failed = not result.stats["solver_success"] and result.stats["return_status"] != ABORTED
-    if start != COLD and failed:
-        cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
-        retry = run_ipopt(solvers, cold, COLD)
-        retry.stats["wall_time"] += result.stats["wall_time"]
-        retry.stats["iterations"] += result.stats["iterations"]
-        retry.stats["warm_start_failed"] = result.stats["return_status"]
-        return retry
-    return result
-
-
 #: Ipopt options added to ``direct.ipopt_options``: no relaxation of the bounds, so that a
 #: solution lies exactly within them and restarts warm (with relaxed bounds, warm starts of the
 #: climb on fine grids, where ``h >= 0`` is active along the take-off run, needed ~100
 #: iterations or failed Ipopt's restoration).
 EXACT_BOUNDS = {"ipopt.bound_relax_factor": 0.0}
-
-
-class Solvers:
-    """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
-    ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1)."""
-
-    def __init__(
-        self,
-        name: str,
-        nlp: dict,
-        tol: float,
-        max_iter: int,
-        options: dict | None = None,
-        warm_options: dict | None = None,
-        owner: object = None,
-    ) -> None:
-        self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
-        self._owner = owner  # the cached transcription whose memory these solvers add to
-        self._options, self._warm_options = options or {}, warm_options or {}
-        self._built: dict[str, ca.Function] = {}
-
-    def __getitem__(self, start: str) -> ca.Function:
-        if start not in self._built:
-            options = ipopt_options(self._tol, self._max_iter, start != COLD) | EXACT_BOUNDS
-            options |= self._options | (self._warm_options if start != COLD else {})
-            with charged(self._owner):
-                self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
-        return self._built[start]
 
 
 def make_solvers(
@@ -294,20 +233,11 @@ def make_solvers(
     warm_options: dict | None = None,
     owner: object = None,
 ) -> Solvers:
-    """The lazily built Ipopt solvers of one NLP: ``direct.ipopt_options``,
-    :data:`EXACT_BOUNDS` and the transcription's own nlpsol ``options`` (all solvers) and
-    ``warm_options`` (the warm ones); their memory is charged to the cached ``owner``."""
-    return Solvers(name, nlp, tol, max_iter, options, warm_options, owner)
-
-
-def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
-    """The warm start of ``warm`` or of its coarser level made by the transcription ``key``."""
-    candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
-    for candidate in candidates:
-        start = None if candidate is None else candidate.warm_start
-        if start is not None and start.key == key:
-            return start
-    return None
+    """The lazily built Ipopt solvers (:class:`~brach_ocp.methods.direct.Solvers`) of one NLP
+    of an :class:`OcpProblem`: :data:`EXACT_BOUNDS` and the transcription's own nlpsol
+    ``options`` (all solvers) and ``warm_options`` (the warm ones); their memory is charged to
+    the cached ``owner``."""
+    return Solvers(name, nlp, tol, max_iter, EXACT_BOUNDS | (options or {}), warm_options, owner)
 
 
 def end_miss(problem: OcpProblem, simulated: np.ndarray, transcribed: np.ndarray) -> dict:
@@ -391,9 +321,3 @@ def refinement(
         f"{options.accuracy:.1e} at max_intervals = {options.max_intervals}"
     )
     return coarse
-
-
-def failed_solution(problem: OcpProblem, method: str, result: NlpResult) -> Solution:
-    """``Status.SOLVER_FAILED`` with Ipopt's return status in the message."""
-    message = f"Ipopt failed: {result.stats['return_status']}"
-    return failure(problem, method, Status.SOLVER_FAILED, message, **result.stats)

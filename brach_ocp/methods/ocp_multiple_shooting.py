@@ -26,19 +26,15 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
+from brach_ocp.methods.direct import COLD, WARM, failed_nlp, matching_start, warm_or_cold
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
-    COLD,
-    WARM,
     Scaling,
     box_bounds,
-    failed_solution,
     lagrange_basis,
     linear_guess,
     make_solvers,
-    matching_start,
     refinement,
-    warm_or_cold,
 )
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.ocp import OptimalControlModel
@@ -285,7 +281,7 @@ class OcpMultipleShooting:
             arguments["x0"] = self.guess(problem, coarse or warm)
         result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
         if not result.stats["solver_success"]:
-            return failed_solution(problem, self.method, result)
+            return failed_nlp(problem, self.method, result)
         return self._solution(problem, result)
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:

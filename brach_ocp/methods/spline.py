@@ -45,13 +45,14 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.cache import bounded_cache, charged
+from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     ACTIVE_MARGIN,
+    COLD,
+    WARM,
     NlpResult,
-    call_ipopt,
-    ipopt_options,
+    Solvers,
     ipopt_verdict,
 )
 from brach_ocp.methods.layout import Layout
@@ -280,25 +281,18 @@ class SplineTranscription:
         self.constraints.add_expression("spline", slopes - ca.mtimes(self.slope_map, ordinates))
         self.constraints.add_expression("steps", ca.vec(speeds).T - ends)
         cost = ca.sum2(step_times)
-        self._nlp = {"x": self.variables.vector, "p": p, "f": cost, "g": self.constraints.vector}
-        self._solvers: dict[bool, ca.Function] = {}
+        nlp = {"x": self.variables.vector, "p": p, "f": cost, "g": self.constraints.vector}
+        # floor multipliers from mu / slack: unit values on the many inactive speed floors
+        # would start Ipopt with a large dual infeasibility
+        mu_based = {"ipopt.bound_mult_init_method": "mu-based"}
+        self._solvers = Solvers(
+            f"spline_{model.name}", nlp, options.tol, options.max_iter, mu_based, owner=self
+        )
 
     @property
     def key(self) -> tuple:
         """Identity of this transcription (model and options)."""
         return ("spline", self.model, self.options)
-
-    def solver(self, warm: bool) -> ca.Function:
-        """The Ipopt solver, cold or warm (from given primal-dual values), built on first use."""
-        if warm not in self._solvers:
-            options = ipopt_options(self.options.tol, self.options.max_iter, warm)
-            # floor multipliers from mu / slack: unit values on the many inactive speed floors
-            # would start Ipopt with a large dual infeasibility
-            options["ipopt.bound_mult_init_method"] = "mu-based"
-            name = f"spline_{self.model.name}_{'warm' if warm else 'cold'}"
-            with charged(self):  # built on first use: its memory belongs to this entry
-                self._solvers[warm] = ca.nlpsol(name, "ipopt", self._nlp, options)
-        return self._solvers[warm]
 
     def _step_values(self, grid: SplineGrid, problem: Problem, eta: np.ndarray) -> tuple:
         """Knot slopes, and heights and slopes on ``grid``, for scaled interior ``eta``."""
@@ -362,8 +356,7 @@ class SplineTranscription:
         }
         if duals is not None:
             arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
-        warm_start = duals is not None
-        result = call_ipopt(self.solver(warm_start), arguments, warm_start)
+        result = self._solvers.run(arguments, COLD if duals is None else WARM)
         info = {
             **result.stats,
             "start": kind,
@@ -450,9 +443,7 @@ def _status(info: dict, least_speed: float) -> tuple[Status, str]:
 
 
 @bounded_cache
-def spline_transcription(
-    model: OptimalControlModel, options: SplineOptions
-) -> SplineTranscription:
+def spline_transcription(model: OptimalControlModel, options: SplineOptions) -> SplineTranscription:
     """The transcription of ``model`` for ``options``, built once and reused."""
     return SplineTranscription(model, options)
 
