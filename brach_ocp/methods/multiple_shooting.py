@@ -36,6 +36,7 @@ from brach_ocp.methods.direct import (
     refinement_ladder,
     resimulation_error,
 )
+from brach_ocp.methods.integration import rk4
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
@@ -103,28 +104,31 @@ class ShootingGrid:
 def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
     """Flow of one interval: ``(x0 = X_k, p = [U knots, T, h, problem p]) -> (xf, qf)``.
 
-    The DAE time ``s ∈ [0, 1]`` is the interval-local time; ``dX/ds = h dX/dτ`` and the
+    The time ``s ∈ [0, 1]`` is the interval-local time; ``dX/ds = h dX/dτ`` and the
     quadrature ``qf`` is the interval's share of the scaled cost ``J`` (16), ``h`` its width.
-    The Runge-Kutta flow is built from plain operations (``simplify``) and expanded to SX, so
-    that the NLP is one SX graph; CVODES stays a black box with its own sensitivities.
+    ``rk``: :func:`~brach_ocp.methods.integration.rk4` in SX, so that the NLP is one SX graph;
+    ``cvodes``: CASADi's CVODES, a black box with its own sensitivities.
     """
     h = ca.SX.sym("h")
     knots = ca.SX.sym("U", len(grid.roots))
-    states, clock = ca.SX.sym("X", form.n_states), ca.SX.sym("s")
+    states = ca.SX.sym("X", form.n_states)
     duration, parameters = ca.SX.sym("T"), form.model.parameters.symbol("p")
-    control = knots[0] + clock * (knots[-1] - knots[0])
-    rate, running = form.dynamics()(states, control, duration, parameters)
-    dae = {
-        "x": states,
-        "t": clock,
-        "p": ca.vertcat(knots, duration, h, parameters),
-        "ode": h * rate,
-        "quad": h * running,
-    }
+    inputs = ca.vertcat(knots, duration, h, parameters)
+    dynamics = form.dynamics()
+
+    def rates(state, clock):
+        rate, running = dynamics(
+            state, knots[0] + clock * (knots[-1] - knots[0]), duration, parameters
+        )
+        return h * rate, h * running
+
     name = f"shoot_{form.name}_{form.time_model.name}"
     if grid.integrator == "rk":
-        rk = {"number_of_finite_elements": grid.steps, "simplify": True}
-        return ca.integrator(name, "rk", dae, 0, 1, rk).expand()
+        end, cost, _ = rk4(rates, states, grid.steps)
+        return ca.Function(name, [states, inputs], [end, cost], ["x0", "p"], ["xf", "qf"])
+    clock = ca.SX.sym("s")
+    rate, running = rates(states, clock)
+    dae = {"x": states, "t": clock, "p": inputs, "ode": rate, "quad": running}
     # Without quad_err_con CVODES leaves the quadrature out of its error test (inaccurate cost).
     cvodes = {
         "abstol": grid.abstol,

@@ -27,6 +27,7 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import COLD, WARM, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.integration import rk4
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,
@@ -162,9 +163,7 @@ class OcpMultipleShooting:
         defects = []
 
         def point(formula):
-            """The state where the dynamics are evaluated: ``formula`` or a lifted stage."""
-            if not self.lifted_stages:
-                return formula
+            """The lifted stage where the dynamics are evaluated, its defect recorded."""
             stage = next(variables)
             defects.append(stage - formula)
             return stage
@@ -179,17 +178,7 @@ class OcpMultipleShooting:
             factor = duration * scaling.time_scale / n
             return factor * f / scaling.state_scale, duration / n * running
 
-        state, cost, step = zeta, 0, 1.0 / m
-        for k in range(m):
-            s = k * step
-            if k:
-                state = point(state)
-            k1, j1 = rate(state, s)
-            k2, j2 = rate(point(state + 0.5 * step * k1), s + 0.5 * step)
-            k3, j3 = rate(point(state + 0.5 * step * k2), s + 0.5 * step)
-            k4, j4 = rate(point(state + step * k3), s + step)
-            state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            cost = cost + step / 6 * (j1 + 2 * j2 + 2 * j3 + j4)
+        state, cost, _ = rk4(rate, zeta, m, point if self.lifted_stages else None)
         return ca.Function(
             "shoot",
             [zeta, lifted, coefficients, duration, p, tau0],

@@ -1,8 +1,9 @@
 """Re-simulation of a direct solution from its control, for verification and error estimates.
 
-The collocated control polynomial of each interval is integrated again with classical RK4 on
-a fine sub-grid, from the initial state only (no reset at the nodes). The mismatch between
-the re-simulated and the transcribed cost and end state estimates the discretization error.
+The collocated control polynomial of each interval is integrated again with classical RK4
+(:func:`~brach_ocp.methods.integration.rk4`) on a fine sub-grid, from the initial state only
+(no reset at the nodes). The mismatch between the re-simulated and the transcribed cost and
+end state estimates the discretization error.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import lagrange_matrix
+from brach_ocp.methods.integration import rk4
 from brach_ocp.model.forms import FORMS, Form
 
 #: RK4 sub-steps per collocation interval.
@@ -38,22 +40,13 @@ def _interval_resimulator(form_name: str, model, roots: tuple[float, ...]) -> ca
     p = form.model.parameters.symbol("p")
     h = ca.SX.sym("h")
 
-    def rate(x, s):
+    def rates(x, s):
         u = ca.dot(ca.DM(lagrange_matrix(roots, np.array([s]))[0]), controls)
         dx, dj = dynamics(x, u, duration, p)
-        return dx, dj
+        return h * dx, h * dj
 
-    x, cost, lowest = states, 0, ca.inf
-    step = 1.0 / SUBSTEPS
-    for m in range(SUBSTEPS):
-        s = m * step
-        k1, j1 = rate(x, s)
-        k2, j2 = rate(x + 0.5 * h * step * k1, s + 0.5 * step)
-        k3, j3 = rate(x + 0.5 * h * step * k2, s + 0.5 * step)
-        k4, j4 = rate(x + h * step * k3, s + step)
-        x = x + h * step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        cost = cost + h * step / 6 * (j1 + 2 * j2 + 2 * j3 + j4)
-        lowest = ca.fmin(lowest, x[-1])
+    x, cost, ends = rk4(rates, states, SUBSTEPS)
+    lowest = ca.mmin(ca.horzcat(*ends)[-1, :])
     return ca.Function(
         "resimulate_interval",
         [states, controls, duration, p, h],

@@ -55,6 +55,7 @@ from brach_ocp.methods.direct import (
     Solvers,
     ipopt_verdict,
 )
+from brach_ocp.methods.integration import rk4
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.cycloid import solve_cycloid
@@ -154,7 +155,8 @@ def hermite_weights(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @cache
 def rk4_step(model: OptimalControlModel) -> ca.Function:
-    """One RK4 step of the speed (30) and the time (31) in scaled variables.
+    """One RK4 step (:func:`~brach_ocp.methods.integration.rk4`) of the speed (30) and the
+    time (31) in scaled variables.
 
     ``(w, η, u, h, p) -> (w_next, ΔJ)``, with ``η, u`` the height and slope at the start, the
     midpoint and the end of the step and ``u = dy/dx``.
@@ -164,16 +166,12 @@ def rk4_step(model: OptimalControlModel) -> ca.Function:
     p = GLIDE_PARAMETERS.symbol("p")
     graph = GraphForm(model).dynamics()
 
-    def rhs(speed_ratio, k):
+    def rates(speed_ratio, s):
+        k = round(2 * s)  # the start, the midpoint or the end of the step
         rate, running = graph(ca.vertcat(eta[k], speed_ratio), u[k], 1, p)
-        return rate[1], running
+        return h * rate[1], h * running
 
-    k1 = rhs(w, 0)
-    k2 = rhs(w + h / 2 * k1[0], 1)
-    k3 = rhs(w + h / 2 * k2[0], 1)
-    k4 = rhs(w + h * k3[0], 2)
-    w_next = w + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-    step_time = h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    w_next, step_time, _ = rk4(rates, w, 1)
     return ca.Function(
         f"spline_rk4_{model.name}",
         [w, eta, u, h, p],
