@@ -1,8 +1,8 @@
 """What the direct methods for any :class:`~brach_ocp.model.ocp_problem.OcpProblem` share.
 
 Scaling by the model's declared references (docs/model.md §9), box bounds with the fixed ends,
-the linear first guess, re-simulation of a solved control by a CasADi integrator, and the
-refinement ladder that doubles the intervals until the final time settles.
+the linear first guess, re-simulation of a solved control (by the RK4 of every direct method),
+and the refinement ladder that doubles the intervals until the final time settles.
 
 Every transcription works in scaled variables ``ζ = (z - offset) / scale`` and the scaled
 duration ``Θ = t_f / t_ref`` over ``τ = t / t_f ∈ [0, 1]``, so ``dζ/dτ = Θ t_ref f / scale``.
@@ -20,6 +20,7 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import ABORTED, Solvers
+from brach_ocp.methods.resimulation import rk4_resimulator
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, Status
@@ -160,26 +161,36 @@ def lagrange_basis(roots: tuple[float, ...], s: Any) -> list:
     return basis
 
 
-#: Integrator of the verification (``cvodes``, tight tolerances, in scaled variables).
-RESIMULATION_OPTIONS = {"abstol": 1e-12, "reltol": 1e-11, "max_num_steps": 100000}
+#: RK4 sub-steps per interval of the verification. On the climb the end-state miss is 6.0e-8
+#: at 320 intervals and 2.402e-6 at 80, where CVODES at tolerances 1e-12 / 1e-11 gave 5.2e-8
+#: and 2.396e-6: the integration error stays below 1e-8, far under ``verify_tol``.
+RESIMULATION_SUBSTEPS = 16
 
 
 @bounded_cache
-def interval_integrator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
-    """One interval by CVODES: ``(x0 = ζ, p = [U, t0, Δt, p, offset, scale]) -> xf``.
+def interval_resimulator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
+    """One interval by :func:`~brach_ocp.methods.resimulation.rk4_resimulator`:
+    ``(X = ζ, U, t0, dt, p, offset, scale) -> (X_end, J, lowest)``.
 
     ``U`` (``n_u × d``, column-major) are the control values at ``roots`` of the interval's
-    local time ``s ∈ [0, 1]``; the control between them is their Lagrange polynomial.
+    local time ``s ∈ [0, 1]``; ``dζ/ds = Δt f(t0 + Δt s, offset + scale ζ, u, p) / scale``.
     """
-    nz, nu, d = len(model.states), len(model.controls), len(roots)
-    zeta, s = ca.SX.sym("zeta", nz), ca.SX.sym("s")
-    coefficients, t0, dt = ca.SX.sym("U", nu, d), ca.SX.sym("t0"), ca.SX.sym("dt")
-    p, offset, scale = model.parameters.symbol("p"), ca.SX.sym("off", nz), ca.SX.sym("sc", nz)
-    control = ca.mtimes(coefficients, ca.vertcat(*lagrange_basis(roots, s)))
-    rates, _ = model.dynamics(t0 + dt * s, offset + scale * zeta, control, p)
-    parameters = ca.vertcat(ca.vec(coefficients), t0, dt, p, offset, scale)
-    dae = {"x": zeta, "t": s, "p": parameters, "ode": dt * rates / scale}
-    return ca.integrator("resimulate", "cvodes", dae, 0.0, 1.0, RESIMULATION_OPTIONS)
+    nz = len(model.states)
+    data = {
+        "t0": ca.SX.sym("t0"),
+        "dt": ca.SX.sym("dt"),
+        "p": model.parameters.symbol("p"),
+        "offset": ca.SX.sym("offset", nz),
+        "scale": ca.SX.sym("scale", nz),
+    }
+
+    def rates(zeta, u, s):
+        time, state = data["t0"] + data["dt"] * s, data["offset"] + data["scale"] * zeta
+        f, _ = model.dynamics(time, state, u, data["p"])
+        return data["dt"] * f / data["scale"], 0
+
+    name = f"resimulate_{model.name}"
+    return rk4_resimulator(name, nz, len(model.controls), roots, data, rates, RESIMULATION_SUBSTEPS)
 
 
 def resimulate(
@@ -198,22 +209,17 @@ def resimulate(
     model, scaling = problem.model, Scaling.numeric(problem)
     intervals = controls.shape[0]
     dt = duration / intervals
-    parameters = np.column_stack(
-        [
-            np.concatenate(
-                [
-                    controls[k].ravel(order="F"),
-                    [k * dt, dt],
-                    problem.parameter_vector,
-                    scaling.state_offset,
-                    scaling.state_scale,
-                ]
-            )
-            for k in range(intervals)
-        ]
+    values = np.column_stack([controls[k].ravel(order="F") for k in range(intervals)])
+    chained = interval_resimulator(model, roots).mapaccum(intervals)
+    ends, _, _ = chained(
+        np.asarray(first, dtype=float),
+        values,
+        dt * np.arange(intervals)[None, :],
+        dt,
+        problem.parameter_vector,
+        scaling.state_offset,
+        scaling.state_scale,
     )
-    chained = interval_integrator(model, roots).mapaccum(intervals)
-    ends = chained(x0=np.asarray(first, dtype=float), p=parameters)["xf"]
     return np.array(ends)[:, -1]
 
 

@@ -1,12 +1,15 @@
 """Re-simulation of a direct solution from its control, for verification and error estimates.
 
-The collocated control polynomial of each interval is integrated again with classical RK4
+One builder (:func:`rk4_resimulator`) serves the glide's forms and every other model. The
+collocated control polynomial of each interval is integrated again with classical RK4
 (:func:`~brach_ocp.methods.integration.rk4`) on a fine sub-grid, from the initial state only
 (no reset at the nodes). The mismatch between the re-simulated and the transcribed cost and
 end state estimates the discretization error.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import casadi as ca
 import numpy as np
@@ -32,25 +35,65 @@ def interval_resimulator(form: Form, roots: np.ndarray) -> ca.Function:
 @bounded_cache
 def _interval_resimulator(form_name: str, model, roots: tuple[float, ...]) -> ca.Function:
     form = FORMS[form_name](model)
-    roots = np.array(roots)
     dynamics = form.dynamics()
-    states = ca.SX.sym("X", form.n_states)
-    controls = ca.SX.sym("U", len(roots))
-    duration = ca.SX.sym("T")
-    p = form.model.parameters.symbol("p")
-    h = ca.SX.sym("h")
+    duration, p, h = ca.SX.sym("T"), form.model.parameters.symbol("p"), ca.SX.sym("h")
 
-    def rates(x, s):
-        u = ca.dot(ca.DM(lagrange_matrix(roots, np.array([s]))[0]), controls)
+    def rates(x, u, s):
         dx, dj = dynamics(x, u, duration, p)
         return h * dx, h * dj
 
-    x, cost, ends = rk4(rates, states, SUBSTEPS)
-    lowest = ca.mmin(ca.horzcat(*ends)[-1, :])
+    return rk4_resimulator(
+        "resimulate_interval", form.n_states, 1, roots, {"T": duration, "p": p, "h": h}, rates
+    )
+
+
+def rk4_resimulator(
+    name: str,
+    n_states: int,
+    n_controls: int,
+    roots: tuple[float, ...],
+    data: dict[str, ca.SX],
+    rates: Callable,
+    substeps: int = SUBSTEPS,
+) -> ca.Function:
+    """One interval ``(X, U, *data) -> (X_end, J, lowest)`` by :func:`rk4` in ``substeps`` steps.
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function.
+    n_states, n_controls : int
+        Sizes of the state and of the control.
+    roots : tuple of float
+        Interval-local times of the control values ``U`` (``n_controls × len(roots)``,
+        column-major); the control between them is their Lagrange polynomial.
+    data : dict
+        Named symbols of the interval's other inputs, in order (duration, parameters, width).
+    rates : callable
+        ``rates(X, u, s) -> (dX/ds, dJ/ds)`` in the symbols of ``data``.
+    substeps : int
+        RK4 steps in the interval.
+
+    Returns
+    -------
+    casadi.Function
+        With outputs the end state, the cost ``J`` and the least last state at the step ends
+        (the speed of the glide: ``v -> 0`` shows there).
+    """
+    states = ca.SX.sym("X", n_states)
+    controls = ca.SX.sym("U", n_controls * len(roots))
+    values = ca.reshape(controls, n_controls, len(roots))
+
+    def control_rates(x, s):
+        return rates(
+            x, ca.mtimes(values, ca.DM(lagrange_matrix(np.array(roots), np.array([s]))[0])), s
+        )
+
+    end, cost, ends = rk4(control_rates, states, substeps)
     return ca.Function(
-        "resimulate_interval",
-        [states, controls, duration, p, h],
-        [x, cost, lowest],
-        ["X", "U", "T", "p", "h"],
+        name,
+        [states, controls, *data.values()],
+        [end, cost, ca.mmin(ca.horzcat(*ends)[-1, :])],
+        ["X", "U", *data],
         ["X_end", "J", "lowest"],
     )
