@@ -39,7 +39,7 @@ def row(name: str, value: float, unit: str, bar: str = "") -> None:
 
 def iterations(solution) -> int:
     """Ipopt iterations over every level of a ladder."""
-    return sum(level[3] for level in solution.stats["levels"])
+    return sum(level["iterations"] for level in solution.stats["attempts"])
 
 
 def main() -> None:

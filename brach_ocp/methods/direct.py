@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -410,31 +411,49 @@ def single_level_estimate(solution: Solution) -> float:
 
 
 def refinement_ladder(
-    problem: Problem, options: Any, attempt: Attempt, single_level: bool = False
+    problem: Problem,
+    options: Any,
+    attempt: Attempt,
+    single_level: bool = False,
+    forms: tuple[str, ...] | None = None,
+    first: int | None = None,
+    check: Callable[[Solution], Solution] | None = None,
 ) -> Solution:
-    """Refine until two successive levels agree to ``options.accuracy``.
+    """Refine until two successive levels agree to ``options.accuracy``: the ladder of every
+    direct transcription.
 
     ``attempt(form, intervals, coarse)`` solves one level (``coarse``: the previous level of
     that form, or None). Each level doubles the intervals. Its error estimate is the larger of
-    its re-simulation mismatch and the change of the final time from the previous level.
-    Forms (``preferred_forms``) are tried in order; within a level, the first whose
+    its re-simulation estimate (``stats["error_estimate"]`` of the attempt, a relative
+    final-time error; a transcription whose re-simulation is a pass-or-fail check leaves it
+    out) and the change of the final time from the previous level. ``forms`` (by default the
+    glide's ``preferred_forms``) are tried in order; within a level, the first whose
     re-simulation meets ``accuracy`` ends the level; a form that fails on two successive levels
-    is dropped (a coarse grid may fail where a finer one succeeds). Every attempt
-    is recorded in ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate
-    solution comes back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success. With
-    ``single_level`` (a transcription whose re-simulation sees its discretization error), the
-    first level is accepted alone when :func:`single_level_estimate` meets ``accuracy``.
+    is dropped (a coarse grid may fail where a finer one succeeds); a solve that an exception
+    ended (:data:`ABORTED`, an interrupt) ends the ladder. Every attempt is recorded in
+    ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate solution comes
+    back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success. With ``single_level``
+    (a transcription whose re-simulation sees its discretization error), the first level is
+    accepted alone when :func:`single_level_estimate` meets ``accuracy``. ``check`` passes or
+    fails the accepted level (a transcription whose re-simulation is a pass-or-fail check).
 
     Parameters
     ----------
-    problem : Problem
+    problem : Problem or OcpProblem
         The problem solved.
     options : DirectOptions
-        Supplies ``form``, ``intervals``, ``max_intervals`` and ``accuracy``.
+        Supplies ``intervals``, ``max_intervals`` and ``accuracy`` (and ``form`` when
+        ``forms`` is not given).
     attempt : callable
         ``attempt(form, intervals, coarse) -> Solution`` for one level.
     single_level : bool
         Whether a level may be accepted on its re-simulation estimate alone.
+    forms : tuple of str, optional
+        The forms to try, in order of preference.
+    first : int, optional
+        The intervals of the first level (default ``options.intervals``).
+    check : callable, optional
+        ``check(solution) -> solution`` on the accepted level: it may mark it failed.
 
     Returns
     -------
@@ -442,14 +461,22 @@ def refinement_ladder(
         The accepted level, or the most telling failure with every attempt in its message.
     """
     attempts: list[dict] = []
-    coarser: dict[str, Solution | None] = dict.fromkeys(preferred_forms(problem, options.form))
-    best, solution, intervals = None, None, options.intervals
-    finest = max(options.max_intervals, 2 * options.intervals)
+
+    def accepted(solution: Solution) -> Solution:
+        return _with_attempts(solution if check is None else check(solution), attempts)
+
+    forms = preferred_forms(problem, options.form) if forms is None else forms
+    coarser: dict[str, Solution | None] = dict.fromkeys(forms)
+    best, solution = None, None
+    intervals = options.intervals if first is None else first
+    finest = max(options.max_intervals, 2 * intervals)
     failures, failed = dict.fromkeys(coarser, 0), []
     while coarser and intervals <= finest:
         for form in list(coarser):
             solution = _level(attempt, form, intervals, coarser[form], not options.accuracy)
             attempts.append(_attempt_record(form, intervals, solution))
+            if solution.stats.get("return_status") == ABORTED:
+                return _with_attempts(solution, attempts)
             if not solution.success:
                 failed.append(solution)
                 failures[form] += 1
@@ -462,32 +489,44 @@ def refinement_ladder(
                 bound = single_level_estimate(solution)
                 if options.accuracy and bound <= options.accuracy:
                     solution.stats["error_estimate"] = bound
-                    return _with_attempts(solution, attempts)
-            estimate = solution.stats["error_estimate"]
+                    return accepted(solution)
+            estimate = _estimate(solution)
             if not options.accuracy or (
                 "coarser" in solution.extras and estimate <= options.accuracy
             ):
-                return _with_attempts(solution, attempts)
-            if best is None or estimate < best.stats["error_estimate"]:
+                return accepted(solution)
+            if best is None or estimate < _estimate(best):
                 best = solution
             if solution.stats["resimulation_estimate"] <= options.accuracy:
                 break
         intervals *= 2
     if best is None:
         return _with_attempts(_most_telling(failed, attempts), attempts)
+    return _with_attempts(_not_converged(best, options.accuracy, finest), attempts)
+
+
+def _estimate(solution: Solution) -> float:
+    """The level's error estimate; ``inf`` when it has none (a level without a coarser one
+    whose re-simulation is a check, not an estimate)."""
+    estimate = solution.stats["error_estimate"]
+    return math.inf if math.isnan(estimate) else estimate
+
+
+def _not_converged(best: Solution, accuracy: float, finest: int) -> Solution:
+    """``best`` marked ``NOT_CONVERGED``, saying why."""
     best.status = Status.NOT_CONVERGED
     if "coarser" in best.extras:
         best.message = (
             f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
-            f"{options.accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
+            f"{accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
             "intervals)"
         )
     else:
         best.message = (
             f"no second mesh level solved to estimate the error against accuracy "
-            f"{options.accuracy:.1e} (finest mesh allowed: {finest} intervals)"
+            f"{accuracy:.1e} (finest mesh allowed: {finest} intervals)"
         )
-    return _with_attempts(best, attempts)
+    return best
 
 
 def _level(
@@ -496,13 +535,16 @@ def _level(
     """Solve one level; its estimate includes the change from the ``coarse`` level.
 
     A ``single`` level (``accuracy = 0``: no second level to compare with) must at least pass
-    the re-simulation check to :data:`VERIFICATION_TOL`.
+    the re-simulation estimate to :data:`VERIFICATION_TOL`, where the transcription gives one.
     """
     solution = attempt(form, intervals, coarse)
-    solution.stats["resimulation_estimate"] = solution.stats.get("error_estimate", np.nan)
+    estimated = "error_estimate" in solution.stats
+    solution.stats.setdefault("error_estimate", math.nan)
+    solution.stats["resimulation_estimate"] = solution.stats["error_estimate"]
     if (
         solution.success
         and single
+        and estimated
         and not solution.stats["resimulation_estimate"] <= VERIFICATION_TOL
     ):
         solution.status = Status.VERIFICATION_FAILED
@@ -513,7 +555,8 @@ def _level(
         )
     if solution.success and coarse is not None:
         change = abs(solution.final_time - coarse.final_time) / solution.final_time
-        solution.stats["error_estimate"] = max(solution.stats["error_estimate"], change)
+        previous = solution.stats["error_estimate"]
+        solution.stats["error_estimate"] = change if math.isnan(previous) else max(previous, change)
         coarse.extras.pop("coarser", None)
         solution.extras["coarser"] = coarse
     return solution
@@ -540,11 +583,14 @@ def _most_telling(failed: list[Solution], attempts: list[dict]) -> Solution:
 
 
 def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:
+    """One attempt of the ladder: its form, intervals, status, estimate, time and iterations."""
     return {
         "form": form,
         "intervals": intervals,
         "status": str(solution.status),
         "error_estimate": solution.stats.get("error_estimate", float("nan")),
+        "final_time": solution.final_time,
+        "iterations": solution.stats.get("iterations", 0),
     }
 
 

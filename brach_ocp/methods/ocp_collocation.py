@@ -68,7 +68,7 @@ class OcpCollocationOptions:
         Relative change of the final time between two levels that ends the refinement
         (``0``: accept the first level).
     max_intervals : int
-        Finest level allowed.
+        Finest level allowed (at least twice ``intervals``).
     verify_tol : float
         Largest miss of the scaled end state by the re-simulated control.
     """
@@ -510,9 +510,7 @@ class OcpCollocationMethod:
             )
             return transcription.solve(problem, initial_guess, coarse)
 
-        return refinement(
-            problem, self.name, options, first_level(initial_guess, options, grid), attempt
-        )
+        return refinement(problem, options, first_level(initial_guess, options, grid), attempt)
 
 
 def first_level(initial_guess: Solution | None, options, grid) -> int:

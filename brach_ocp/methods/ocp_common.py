@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.direct import ABORTED, Solvers
+from brach_ocp.methods.direct import Solvers, refinement_ladder
 from brach_ocp.methods.resimulation import rk4_resimulator
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
@@ -280,50 +280,24 @@ def verified(problem: OcpProblem, solution: Solution, tolerance: float) -> Solut
     return solution
 
 
-Attempt = Callable[[int, "Solution | None"], Solution]
+Level = Callable[[int, "Solution | None"], Solution]
 
 
-def refinement(
-    problem: OcpProblem, method: str, options: Any, first: int, attempt: Attempt
-) -> Solution:
-    """Double the intervals from ``first`` until the final time changes by at most
-    ``options.accuracy`` (relative) from one level to the next.
+def refinement(problem: OcpProblem, options: Any, first: int, level: Level) -> Solution:
+    """The ladder of every direct transcription
+    (:func:`~brach_ocp.methods.direct.refinement_ladder`) for an :class:`OcpProblem`: one
+    form (the time), the intervals doubled from ``first`` until the final time changes by at
+    most ``options.accuracy`` (relative); the accepted level is checked by :func:`verified`.
 
-    ``attempt(intervals, coarse)`` solves one level, started from the ``coarse`` level;
-    ``stats["levels"]`` lists ``(intervals, final time, status, iterations)`` of each. The
-    accepted solution carries ``stats["error_estimate"]`` (that relative change) and
-    ``extras["coarser"]``. A failed first level is retried on twice the intervals (unless an
-    exception ended its solve, :data:`ABORTED`); a failure
-    after a solved level ends the ladder with its status; no level within
-    ``options.max_intervals`` meeting the accuracy gives ``Status.NOT_CONVERGED``.
-    ``accuracy = 0`` accepts the first (verified) level.
+    ``level(intervals, coarse)`` solves one level, started from the ``coarse`` level. The
+    accepted solution carries ``stats["error_estimate"]`` (that relative change; nan for a
+    single level at ``accuracy = 0``), ``stats["attempts"]`` and ``extras["coarser"]``.
     """
-    coarse, intervals, levels = None, first, []
-    while intervals <= max(options.max_intervals, first):
-        solution = attempt(intervals, coarse)
-        levels.append((intervals, solution.final_time, str(solution.status), solution.iterations))
-        solution.stats["levels"] = list(levels)
-        if not solution.success:
-            aborted = solution.stats.get("return_status") == ABORTED
-            if aborted or coarse is not None or intervals * 2 > options.max_intervals:
-                return solution
-            intervals *= 2  # a grid too coarse for the first guess: try a finer one
-            continue
-        if coarse is not None:
-            change = abs(solution.final_time - coarse.final_time) / abs(solution.final_time)
-            solution.stats["error_estimate"] = change
-            coarse.extras.pop("coarser", None)
-            solution.extras["coarser"] = coarse
-            if change <= options.accuracy:
-                return verified(problem, solution, options.verify_tol)
-        elif not options.accuracy:
-            solution.stats["error_estimate"] = math.nan
-            return verified(problem, solution, options.verify_tol)
-        coarse, intervals = solution, intervals * 2
-    coarse.status = Status.NOT_CONVERGED
-    estimate = coarse.stats.get("error_estimate", math.nan)
-    coarse.message = (
-        f"final-time change {estimate:.2e} between the two finest levels exceeds accuracy "
-        f"{options.accuracy:.1e} at max_intervals = {options.max_intervals}"
-    )
-    return coarse
+
+    def attempt(form: str, intervals: int, coarse: Solution | None) -> Solution:
+        return level(intervals, coarse)
+
+    def check(solution: Solution) -> Solution:
+        return verified(problem, solution, options.verify_tol)
+
+    return refinement_ladder(problem, options, attempt, forms=("time",), first=first, check=check)

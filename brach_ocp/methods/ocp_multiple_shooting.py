@@ -369,4 +369,4 @@ class OcpMultipleShootingMethod:
             transcription = ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
             return transcription.solve(problem, initial_guess, coarse)
 
-        return refinement(problem, self.name, options, options.intervals, attempt)
+        return refinement(problem, options, options.intervals, attempt)
