@@ -11,12 +11,8 @@ import pytest
 from references import PAPER_COEFFICIENTS, PAPER_CYCLOID_TIME, paper_problem
 
 import brach_ocp as bo
-from brach_ocp.methods.spline import (
-    INTEGRATION_RTOL,
-    SplineGrid,
-    abscissas,
-    not_a_knot_slopes,
-)
+from brach_ocp.methods.spline import INTEGRATION_RTOL
+from brach_ocp.methods.spline_geometry import SplineGrid, abscissas, not_a_knot_slopes
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.solution import Status
 
