@@ -23,14 +23,13 @@ from brach_ocp.methods.direct import (
     DirectOptions,
     DirectTranscription,
     check_direct_result,
-    failed_nlp,
     fixed_node_bounds,
     lagrange_matrix,
-    level_mesh,
     multiplier_from_costate,
-    refinement_ladder,
     resimulation_error,
 )
+from brach_ocp.methods.ipopt import failed_nlp
+from brach_ocp.methods.ladder import level_mesh, refinement_ladder
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
@@ -414,7 +413,7 @@ class Collocation:
     ) -> Solution:
         """Solve on meshes refined until the final time meets ``options.accuracy``.
 
-        See :func:`~brach_ocp.methods.direct.refinement_ladder`; each finer level places its
+        See :func:`~brach_ocp.methods.ladder.refinement_ladder`; each finer level places its
         intervals where the coarser level's re-simulation found the local error. If the speed
         reaches its floor, :func:`time_form_on_finer_meshes` tries again.
         """

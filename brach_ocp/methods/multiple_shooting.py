@@ -27,16 +27,14 @@ from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     DirectOptions,
     DirectTranscription,
-    NlpResult,
     check_direct_result,
-    failed_nlp,
     fixed_node_bounds,
-    level_mesh,
     multiplier_from_costate,
-    refinement_ladder,
     resimulation_error,
 )
 from brach_ocp.methods.integration import rk4
+from brach_ocp.methods.ipopt import NlpResult, failed_nlp
+from brach_ocp.methods.ladder import level_mesh, refinement_ladder
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
@@ -359,7 +357,7 @@ class MultipleShooting:
     ) -> Solution:
         """Solve on grids doubled until the final time meets ``options.accuracy``.
 
-        See :func:`~brach_ocp.methods.direct.refinement_ladder`; each finer level places its
+        See :func:`~brach_ocp.methods.ladder.refinement_ladder`; each finer level places its
         intervals where the coarser level's per-interval re-simulation found the local error,
         and starts from that level.
         """

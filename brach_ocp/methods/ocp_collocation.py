@@ -24,7 +24,7 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation import CollocationScheme
-from brach_ocp.methods.direct import COLD, WARM, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.ipopt import COLD, WARM, failed_nlp, matching_start, warm_or_cold
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,

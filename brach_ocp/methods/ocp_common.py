@@ -19,7 +19,8 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.direct import Solvers, refinement_ladder
+from brach_ocp.methods.ipopt import Solvers
+from brach_ocp.methods.ladder import refinement_ladder
 from brach_ocp.methods.resimulation import rk4_resimulator
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
@@ -223,7 +224,7 @@ def resimulate(
     return np.array(ends)[:, -1]
 
 
-#: Ipopt options added to ``direct.ipopt_options``: no relaxation of the bounds, so that a
+#: Ipopt options added to ``ipopt.ipopt_options``: no relaxation of the bounds, so that a
 #: solution lies exactly within them and restarts warm (with relaxed bounds, warm starts of the
 #: climb on fine grids, where ``h >= 0`` is active along the take-off run, needed ~100
 #: iterations or failed Ipopt's restoration).
@@ -239,7 +240,7 @@ def make_solvers(
     warm_options: dict | None = None,
     owner: object = None,
 ) -> Solvers:
-    """The lazily built Ipopt solvers (:class:`~brach_ocp.methods.direct.Solvers`) of one NLP
+    """The lazily built Ipopt solvers (:class:`~brach_ocp.methods.ipopt.Solvers`) of one NLP
     of an :class:`OcpProblem`: :data:`EXACT_BOUNDS` and the transcription's own nlpsol
     ``options`` (all solvers) and ``warm_options`` (the warm ones); their memory is charged to
     the cached ``owner``."""
@@ -285,7 +286,7 @@ Level = Callable[[int, "Solution | None"], Solution]
 
 def refinement(problem: OcpProblem, options: Any, first: int, level: Level) -> Solution:
     """The ladder of every direct transcription
-    (:func:`~brach_ocp.methods.direct.refinement_ladder`) for an :class:`OcpProblem`: one
+    (:func:`~brach_ocp.methods.ladder.refinement_ladder`) for an :class:`OcpProblem`: one
     form (the time), the intervals doubled from ``first`` until the final time changes by at
     most ``options.accuracy`` (relative); the accepted level is checked by :func:`verified`.
 

@@ -26,8 +26,8 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.direct import COLD, WARM, failed_nlp, matching_start, warm_or_cold
 from brach_ocp.methods.integration import rk4
+from brach_ocp.methods.ipopt import COLD, WARM, failed_nlp, matching_start, warm_or_cold
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     Scaling,

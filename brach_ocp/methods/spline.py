@@ -46,14 +46,8 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.base import Capabilities, register
-from brach_ocp.methods.direct import (
-    ACTIVE_MARGIN,
-    COLD,
-    WARM,
-    NlpResult,
-    Solvers,
-    ipopt_verdict,
-)
+from brach_ocp.methods.direct import ACTIVE_MARGIN
+from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, Solvers, ipopt_verdict
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.spline_geometry import (

@@ -1,0 +1,188 @@
+"""Ipopt for every direct transcription: its options, one call and its record, the cold and
+warm solvers of one NLP built on first use, warm starts, and one verdict per Ipopt return."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.cache import charged
+from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status, WarmStart, failure
+
+
+def ipopt_options(tol: float, max_iter: int, warm: bool) -> dict[str, Any]:
+    """Quiet Ipopt options; the warm variant starts from given primal and dual values."""
+    options: dict[str, Any] = {
+        "ipopt.tol": tol,
+        "ipopt.max_iter": max_iter,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "show_eval_warnings": False,
+        "ipopt.mu_strategy": "adaptive",
+    }
+    if warm:
+        options |= {
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.warm_start_bound_push": 1e-9,
+            "ipopt.warm_start_bound_frac": 1e-9,
+            "ipopt.warm_start_slack_bound_push": 1e-9,
+            "ipopt.warm_start_mult_bound_push": 1e-9,
+            "ipopt.mu_init": 1e-9,
+        }
+    return options
+
+
+@dataclass
+class NlpResult:
+    """Raw primal-dual output of one Ipopt call."""
+
+    w: np.ndarray
+    lam_w: np.ndarray
+    lam_g: np.ndarray
+    cost: float
+    stats: dict[str, Any]
+
+
+def call_ipopt(solver: ca.Function, arguments: dict[str, Any], warm: bool) -> NlpResult:
+    """One Ipopt call and its record (iterations, wall time, Ipopt's verdict, warm or cold).
+
+    An evaluation error (an integrator inside the NLP, CVODES, gave up) becomes a failed
+    result with its reason, the start point as ``w`` and zero multipliers.
+    """
+    start = time.perf_counter()
+    try:
+        result = solver(**arguments)
+    except RuntimeError as error:
+        reason = str(error).strip().splitlines()[-1][:200]
+        return NlpResult(
+            w=np.asarray(arguments["x0"], dtype=float),
+            lam_w=np.zeros(solver.size1_out("lam_x")),
+            lam_g=np.zeros(solver.size1_out("lam_g")),
+            cost=float("nan"),
+            stats={
+                "iterations": 0,
+                "wall_time": time.perf_counter() - start,
+                "return_status": f"evaluation error: {reason}",
+                "solver_success": False,
+                "warm_start": warm,
+            },
+        )
+    wall = time.perf_counter() - start
+    stats = solver.stats()
+    return NlpResult(
+        w=np.array(result["x"]).ravel(),
+        lam_w=np.array(result["lam_x"]).ravel(),
+        lam_g=np.array(result["lam_g"]).ravel(),
+        cost=float(result["f"]),
+        stats={
+            "iterations": int(stats.get("iter_count", 0)),
+            "wall_time": wall,
+            "return_status": stats.get("return_status", ""),
+            "solver_success": bool(stats.get("success", False)),
+            "warm_start": warm,
+        },
+    )
+
+
+#: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
+#: same transcription.
+COLD, WARM = "cold", "warm"
+
+#: Ipopt's return status when an exception ended the solve, such as the ``KeyboardInterrupt``
+#: a signal handler raises inside it (which CasADi swallows): not a grid too coarse, so a
+#: ladder stops there instead of retrying on a finer grid or cold.
+ABORTED = "NonIpopt_Exception_Thrown"
+
+
+class Solvers:
+    """The Ipopt solvers of one NLP, cold and warm, each built on its first use: a cold
+    ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1).
+
+    Every direct transcription holds one. Their memory, and that of Ipopt's first run (when
+    Ipopt and its linear solver allocate), is charged to the cached ``owner``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        nlp: dict,
+        tol: float,
+        max_iter: int,
+        options: dict | None = None,
+        warm_options: dict | None = None,
+        owner: object = None,
+    ) -> None:
+        self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
+        self._owner = owner
+        self._options, self._warm_options = options or {}, warm_options or {}
+        self._built: dict[str, ca.Function] = {}
+        self._run: set[str] = set()
+
+    def __getitem__(self, start: str) -> ca.Function:
+        if start not in self._built:
+            options = ipopt_options(self._tol, self._max_iter, start != COLD) | self._options
+            options |= self._warm_options if start != COLD else {}
+            with charged(self._owner):
+                self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
+        return self._built[start]
+
+    def run(self, arguments: dict[str, Any], start: str) -> NlpResult:
+        """One Ipopt call from ``start`` (:data:`COLD` or :data:`WARM`, :func:`call_ipopt`);
+        the record says which."""
+        solver = self[start]
+        if start in self._run:
+            result = call_ipopt(solver, arguments, start != COLD)
+        else:
+            self._run.add(start)
+            with charged(self._owner):
+                result = call_ipopt(solver, arguments, start != COLD)
+        result.stats["start"] = start
+        return result
+
+
+def warm_or_cold(solvers: Solvers, arguments: dict[str, Any], start: str) -> NlpResult:
+    """Solve from ``start``; if a primal-dual start fails (other than :data:`ABORTED`), solve
+    again cold from the same primal point (a warm start with active bounds can fail Ipopt's
+    restoration). The record adds up both calls."""
+    result = solvers.run(arguments, start)
+    failed = not result.stats["solver_success"] and result.stats["return_status"] != ABORTED
+    if start != COLD and failed:
+        cold = {k: v for k, v in arguments.items() if k not in ("lam_x0", "lam_g0")}
+        retry = solvers.run(cold, COLD)
+        retry.stats["wall_time"] += result.stats["wall_time"]
+        retry.stats["iterations"] += result.stats["iterations"]
+        retry.stats["warm_start_failed"] = result.stats["return_status"]
+        return retry
+    return result
+
+
+def matching_start(key: tuple, warm: Solution | None) -> WarmStart | None:
+    """The warm start of ``warm`` or of its coarser level made by the transcription ``key``."""
+    candidates = [] if warm is None else [warm, warm.extras.get("coarser")]
+    for candidate in candidates:
+        start = None if candidate is None else candidate.warm_start
+        if start is not None and start.key == key:
+            return start
+    return None
+
+
+def failed_nlp(problem: Problem | OcpProblem, method: str, result: NlpResult) -> Solution:
+    """The solution of an unsuccessful Ipopt call: :func:`ipopt_verdict`'s status and reason,
+    with the call's record as ``stats``. Every direct transcription returns this."""
+    status, message = ipopt_verdict(result.stats["return_status"])
+    return failure(problem, method, status, message, **result.stats)
+
+
+def ipopt_verdict(return_status: str) -> tuple[Status, str]:
+    """The status of an unsuccessful Ipopt return: the iteration or time limit is
+    ``NOT_CONVERGED``, every other verdict ``SOLVER_FAILED`` (:data:`STATUS_MEANINGS`)."""
+    limited = return_status.startswith("Maximum_")  # iterations, CPU or wall time
+    status = Status.NOT_CONVERGED if limited else Status.SOLVER_FAILED
+    return status, f"Ipopt failed: {return_status}"

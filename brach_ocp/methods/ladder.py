@@ -1,0 +1,275 @@
+"""The refinement ladder of every direct transcription: levels of doubling intervals until two
+agree to the accuracy, single-level acceptance on the re-simulation estimate (docs/model.md
+§13), and the meshes that equidistribute the local error."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from brach_ocp.methods.ipopt import ABORTED
+from brach_ocp.model.forms import preferred_forms
+from brach_ocp.model.problem import Problem
+from brach_ocp.solution import Solution, Status
+
+if TYPE_CHECKING:
+    from brach_ocp.methods.direct import DirectTranscription
+
+
+#: Largest relative change of the final time by re-simulation that a single level
+#: (``accuracy = 0``) may show and still count as solved.
+VERIFICATION_TOL = 1e-6
+#: Successive failed levels after which the ladder gives up on a form.
+FAILURES_TO_DROP_A_FORM = 2
+
+#: A single collocation level is accepted when ``SINGLE_LEVEL_SAFETY`` times its re-simulation
+#: estimate plus ``SINGLE_LEVEL_FLOOR`` meets the accuracy; that sum is its error estimate.
+#: Calibrated on 404 random problems (``bench/bench.py robust`` re-checks it): the true
+#: relative error of the 10-interval level never exceeded 20 times an estimate of at most 1e-10
+#: and stayed below 3e-11 where the estimate was at round-off (docs/model.md §13).
+SINGLE_LEVEL_SAFETY = 100.0
+SINGLE_LEVEL_FLOOR = 1e-10
+
+Attempt = Callable[[str, int, "Solution | None"], "Solution"]
+
+
+def single_level_estimate(solution: Solution) -> float:
+    """The error bound of a level without a coarser one, from its re-simulation estimate."""
+    return SINGLE_LEVEL_SAFETY * solution.stats["resimulation_estimate"] + SINGLE_LEVEL_FLOOR
+
+
+def refinement_ladder(
+    problem: Problem,
+    options: Any,
+    attempt: Attempt,
+    single_level: bool = False,
+    forms: tuple[str, ...] | None = None,
+    first: int | None = None,
+    check: Callable[[Solution], Solution] | None = None,
+) -> Solution:
+    """Refine until two successive levels agree to ``options.accuracy``: the ladder of every
+    direct transcription.
+
+    ``attempt(form, intervals, coarse)`` solves one level (``coarse``: the previous level of
+    that form, or None). Each level doubles the intervals. Its error estimate is the larger of
+    its re-simulation estimate (``stats["error_estimate"]`` of the attempt, a relative
+    final-time error; a transcription whose re-simulation is a pass-or-fail check leaves it
+    out) and the change of the final time from the previous level. ``forms`` (by default the
+    glide's ``preferred_forms``) are tried in order; within a level, the first whose
+    re-simulation meets ``accuracy`` ends the level; a form that fails on two successive levels
+    is dropped (a coarse grid may fail where a finer one succeeds); a solve that an exception
+    ended (:data:`ABORTED`, an interrupt) ends the ladder. Every attempt is recorded in
+    ``stats["attempts"]``. If no level meets ``accuracy``, the most accurate solution comes
+    back ``NOT_CONVERGED``; ``accuracy = 0`` accepts the first success. With ``single_level``
+    (a transcription whose re-simulation sees its discretization error), the first level is
+    accepted alone when :func:`single_level_estimate` meets ``accuracy``. ``check`` passes or
+    fails the accepted level (a transcription whose re-simulation is a pass-or-fail check).
+
+    Parameters
+    ----------
+    problem : Problem or OcpProblem
+        The problem solved.
+    options : DirectOptions
+        Supplies ``intervals``, ``max_intervals`` and ``accuracy`` (and ``form`` when
+        ``forms`` is not given).
+    attempt : callable
+        ``attempt(form, intervals, coarse) -> Solution`` for one level.
+    single_level : bool
+        Whether a level may be accepted on its re-simulation estimate alone.
+    forms : tuple of str, optional
+        The forms to try, in order of preference.
+    first : int, optional
+        The intervals of the first level (default ``options.intervals``).
+    check : callable, optional
+        ``check(solution) -> solution`` on the accepted level: it may mark it failed.
+
+    Returns
+    -------
+    Solution
+        The accepted level, or the most telling failure with every attempt in its message.
+    """
+    attempts: list[dict] = []
+
+    def accepted(solution: Solution) -> Solution:
+        return _with_attempts(solution if check is None else check(solution), attempts)
+
+    forms = preferred_forms(problem, options.form) if forms is None else forms
+    coarser: dict[str, Solution | None] = dict.fromkeys(forms)
+    best, solution = None, None
+    intervals = options.intervals if first is None else first
+    finest = max(options.max_intervals, 2 * intervals)
+    failures, failed = dict.fromkeys(coarser, 0), []
+    while coarser and intervals <= finest:
+        for form in list(coarser):
+            solution = _level(attempt, form, intervals, coarser[form], not options.accuracy)
+            attempts.append(_attempt_record(form, intervals, solution))
+            if solution.stats.get("return_status") == ABORTED:
+                return _with_attempts(solution, attempts)
+            if not solution.success:
+                failed.append(solution)
+                failures[form] += 1
+                if failures[form] >= FAILURES_TO_DROP_A_FORM:
+                    del coarser[form]
+                continue
+            failures[form] = 0
+            coarser[form] = solution
+            if single_level and "coarser" not in solution.extras:
+                bound = single_level_estimate(solution)
+                if options.accuracy and bound <= options.accuracy:
+                    solution.stats["error_estimate"] = bound
+                    return accepted(solution)
+            estimate = _estimate(solution)
+            if not options.accuracy or (
+                "coarser" in solution.extras and estimate <= options.accuracy
+            ):
+                return accepted(solution)
+            if best is None or estimate < _estimate(best):
+                best = solution
+            if solution.stats["resimulation_estimate"] <= options.accuracy:
+                break
+        intervals *= 2
+    if best is None:
+        return _with_attempts(_most_telling(failed, attempts), attempts)
+    return _with_attempts(_not_converged(best, options.accuracy, finest), attempts)
+
+
+def _estimate(solution: Solution) -> float:
+    """The level's error estimate; ``inf`` when it has none (a level without a coarser one
+    whose re-simulation is a check, not an estimate)."""
+    estimate = solution.stats["error_estimate"]
+    return math.inf if math.isnan(estimate) else estimate
+
+
+def _not_converged(best: Solution, accuracy: float, finest: int) -> Solution:
+    """``best`` marked ``NOT_CONVERGED``, saying why."""
+    best.status = Status.NOT_CONVERGED
+    if "coarser" in best.extras:
+        best.message = (
+            f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
+            f"{accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
+            "intervals)"
+        )
+    else:
+        best.message = (
+            f"no second mesh level solved to estimate the error against accuracy "
+            f"{accuracy:.1e} (finest mesh allowed: {finest} intervals)"
+        )
+    return best
+
+
+def _level(
+    attempt: Attempt, form: str, intervals: int, coarse: Solution | None, single: bool
+) -> Solution:
+    """Solve one level; its estimate includes the change from the ``coarse`` level.
+
+    A ``single`` level (``accuracy = 0``: no second level to compare with) must at least pass
+    the re-simulation estimate to :data:`VERIFICATION_TOL`, where the transcription gives one.
+    """
+    solution = attempt(form, intervals, coarse)
+    estimated = "error_estimate" in solution.stats
+    solution.stats.setdefault("error_estimate", math.nan)
+    solution.stats["resimulation_estimate"] = solution.stats["error_estimate"]
+    if (
+        solution.success
+        and single
+        and estimated
+        and not solution.stats["resimulation_estimate"] <= VERIFICATION_TOL
+    ):
+        solution.status = Status.VERIFICATION_FAILED
+        solution.message = (
+            f"re-simulating the solved control changes the final time by "
+            f"{solution.stats['resimulation_estimate']:.1e} (relative), more than "
+            f"{VERIFICATION_TOL:.0e}: the grid does not resolve the path"
+        )
+    if solution.success and coarse is not None:
+        change = abs(solution.final_time - coarse.final_time) / solution.final_time
+        previous = solution.stats["error_estimate"]
+        solution.stats["error_estimate"] = change if math.isnan(previous) else max(previous, change)
+        coarse.extras.pop("coarser", None)
+        solution.extras["coarser"] = coarse
+    return solution
+
+
+#: Failure statuses from the most to the least telling about the case itself.
+_DIAGNOSIS_ORDER = (
+    Status.SPEED_LIMIT,
+    Status.VERTICAL_TANGENT,
+    Status.UNSUPPORTED,
+    Status.VERIFICATION_FAILED,
+    Status.NOT_CONVERGED,
+    Status.SOLVER_FAILED,
+)
+
+
+def _most_telling(failed: list[Solution], attempts: list[dict]) -> Solution:
+    """The failure that says most about the case, its message listing every attempt."""
+    rank = {status: k for k, status in enumerate(_DIAGNOSIS_ORDER)}
+    chosen = min(failed, key=lambda solution: rank.get(solution.status, len(rank)))
+    tried = ", ".join(f"{a['form']}/{a['intervals']}: {a['status']}" for a in attempts)
+    chosen.message = f"{chosen.message} (every attempt failed: {tried})"
+    return chosen
+
+
+def _attempt_record(form: str, intervals: int, solution: Solution) -> dict:
+    """One attempt of the ladder: its form, intervals, status, estimate, time and iterations."""
+    return {
+        "form": form,
+        "intervals": intervals,
+        "status": str(solution.status),
+        "error_estimate": solution.stats.get("error_estimate", float("nan")),
+        "final_time": solution.final_time,
+        "iterations": solution.stats.get("iterations", 0),
+    }
+
+
+def _with_attempts(solution: Solution, attempts: list[dict]) -> Solution:
+    solution.stats["attempts"] = attempts
+    return solution
+
+
+def level_mesh(
+    transcription: DirectTranscription,
+    warm: Solution | None,
+    coarse: Solution | None,
+    coarser: Callable[[int], Any],
+    order: int,
+) -> np.ndarray | None:
+    """The interval widths of one level of :func:`refinement_ladder`.
+
+    Those of a matching warm start (a sweep keeps its neighbour's mesh: a true warm start);
+    else the ``coarse`` level's, refined where its per-interval re-simulation found the local
+    error (``coarser(n)``: the transcription of ``n`` intervals that solved it; ``order``: of
+    that local error in ``h``); else None (uniform).
+    """
+    start = transcription.matching_start(warm)
+    if start is not None:
+        return start.mesh
+    if coarse is None:
+        return None
+    widths = coarse.warm_start.mesh
+    indicator = coarser(len(widths)).error_indicator(coarse)
+    return refined_mesh(widths, indicator, transcription.grid.intervals, order)
+
+
+#: Share of the new intervals spread uniformly whatever the error indicator says.
+UNIFORM_SHARE = 0.2
+
+
+def refined_mesh(mesh: np.ndarray, indicator: np.ndarray, intervals: int, order: int) -> np.ndarray:
+    """A mesh of ``intervals`` widths that equidistributes the local error.
+
+    With a local error ``e_k ≈ C_k h_k^order`` on old interval ``k``, the interval density
+    ``C^(1/order)`` integrates to ``e_k^(1/order)`` over it; the new nodes split that integral
+    (plus a uniform share) evenly.
+    """
+    weight = np.maximum(indicator, 0.0) ** (1.0 / order)
+    total = weight.sum()
+    weight = (1 - UNIFORM_SHARE) * weight / total + UNIFORM_SHARE * mesh if total > 0 else mesh
+    nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+    cumulative = np.concatenate([[0.0], np.cumsum(weight)])
+    new_nodes = np.interp(np.linspace(0, cumulative[-1], intervals + 1), cumulative, nodes)
+    new_nodes[0], new_nodes[-1] = 0.0, 1.0
+    return np.diff(new_nodes)
