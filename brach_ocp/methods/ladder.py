@@ -126,7 +126,7 @@ def refinement_ladder(
                 "coarser" in solution.extras and estimate <= options.accuracy
             ):
                 return accepted(solution)
-            if best is None or estimate < _estimate(best):
+            if best is None or _rank(solution) < _rank(best):
                 best = solution
             if solution.stats["resimulation_estimate"] <= options.accuracy:
                 break
@@ -134,6 +134,12 @@ def refinement_ladder(
     if best is None:
         return _with_attempts(_most_telling(failed, attempts), attempts)
     return _with_attempts(_not_converged(best, options.accuracy, finest), attempts)
+
+
+def _rank(solution: Solution) -> tuple[bool, float]:
+    """Order of the levels for the best one: a level compared with a coarser one first (its
+    estimate includes that change), then the smaller estimate."""
+    return ("coarser" not in solution.extras, _estimate(solution))
 
 
 def _estimate(solution: Solution) -> float:
