@@ -1,0 +1,110 @@
+"""The path figures: ``paths_<law>`` (the paper's Figs 2-4), ``paths_all`` (those panels side
+by side) and ``paths_none`` (every method's path over the cycloid, and its error)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brach_ocp.methods.base import get_method
+from brach_ocp.model.cycloid import solve_cycloid
+from brach_ocp.model.problem import Problem
+from brach_ocp.plotting.data import StudyData
+from brach_ocp.plotting.style import (
+    ENDS,
+    MAX_MARKERS,
+    METHOD_MARKERS,
+    REFERENCE,
+    TROUGH,
+    Figures,
+    above,
+    colours,
+    curve_label,
+    exaggeration_note,
+    fitting_unit,
+    law_title,
+    subset,
+    two_panels,
+)
+
+
+def path_figure(plt: Figures, data: StudyData, law: str):
+    """Paper Figs 2-4: the optimal paths of one law, one per coefficient."""
+    if law == "none":
+        return frictionless_figure(plt, data)
+    figure, axes = plt.subplots(figsize=(6.0, 3.6))
+    _draw_paths(plt, axes, data, law, markers=True)
+    plt.after_layout(lambda: exaggeration_note(axes))
+    axes.set_title(f"Minimum-time paths, {law_title(law)}, {data.primary}")
+    return figure
+
+
+def all_paths_figure(plt: Figures, data: StudyData, law: None = None):
+    """Figs 2-4 side by side: a panel per drag law, on shared height axes."""
+    laws = [law for law in data.laws if law != "none" and data.rows_of(law, data.primary)]
+    figure, axes = plt.subplots(
+        1, len(laws), figsize=(3.2 * len(laws), 3.6), sharey=True, squeeze=False
+    )
+    for index, (panel, law) in enumerate(zip(axes[0], laws, strict=True)):
+        _draw_paths(plt, panel, data, law, markers=index == 0)
+        panel.set_title(law_title(law))
+    for panel in axes[0][1:]:
+        panel.set_ylabel("")
+    plt.after_layout(lambda: exaggeration_note(axes[0][0]))
+    return figure
+
+
+def _draw_paths(plt: Figures, axes, data: StudyData, law: str, markers: bool) -> None:
+    """The paths of ``law`` for each coefficient, their troughs and the cycloid, on ``axes``.
+
+    ``markers`` adds the end points, troughs and cycloid to the legend. Smaller coefficients
+    are drawn above larger ones.
+    """
+    rows = subset(data.rows_of(law, data.primary))
+    for k, (row, colour) in enumerate(zip(rows, colours(plt, len(rows)), strict=True)):
+        track = data.track(row)
+        if track is not None:
+            style = {"color": colour, "zorder": above(len(rows), k)}
+            axes.plot(track.x, track.y, **style, label=curve_label(law, row["c"], data.primary))
+            axes.plot(row["lowest_x"], row["lowest_y"], **style, **TROUGH)
+    legend = "no drag (cycloid)" if markers else None
+    _reference_paths(axes, data.frictionless(), legend, troughs=markers)
+    axes.legend(loc="upper center", frameon=False)
+
+
+def _reference_paths(axes, problem: Problem, legend: str | None, troughs: bool) -> None:
+    """The cycloid and the end points; ``legend`` labels the cycloid and puts the end points
+    (and with ``troughs`` the lowest-point marker) in the legend (None leaves them out)."""
+    x = np.linspace(problem.x0, problem.x1, 400)
+    axes.plot(x, solve_cycloid(problem).sample(x)["y"], **REFERENCE, label=legend)
+    ends = "P0, P1" if legend else None
+    axes.plot([problem.x0, problem.x1], [problem.y0, problem.y1], **ENDS, label=ends)
+    if legend and troughs:
+        axes.plot([], [], color="0.4", **TROUGH, label="lowest point")
+    axes.set(xlabel="horizontal distance x (m)", ylabel="height y (m)")
+
+
+def frictionless_figure(plt: Figures, data: StudyData):
+    """Without drag: each method's path over the cycloid, and its height error against it."""
+    figure, (top, bottom) = two_panels(plt)
+    problem = data.frictionless()
+    cycloid = solve_cycloid(problem)
+    solvers = [m for m in data.methods if get_method(m).capabilities.kind != "closed_form"]
+    rows = [row for m in solvers for row in data.rows_of("none", m)]
+    tracks = [(row, data.track(row)) for row in rows]
+    tracks = [(row, track) for row, track in tracks if track is not None]
+    errors = [track.y - cycloid.sample(track.x)["y"] for _, track in tracks]
+    factor, unit = fitting_unit(np.concatenate(errors) if errors else np.zeros(1), "m")
+    for k, ((row, track), error) in enumerate(zip(tracks, errors, strict=True)):
+        style = {**METHOD_MARKERS[k % len(METHOD_MARKERS)], "color": f"C{k}"}
+        every = max(1, len(track.x) // MAX_MARKERS)
+        label = f"{row['method']}, T = {row['final_time']:.10f} s"
+        top.plot(track.x, track.y, linestyle="none", markevery=every, label=label, **style)
+        bottom.plot(track.x, error * factor, color=f"C{k}", label=row["method"])
+    legend = f"cycloid (closed form), T = {cycloid.final_time:.10f} s"
+    _reference_paths(top, problem, legend, troughs=False)
+    top.set(xlabel="", title="Paths without drag: each method against the cycloid")
+    top.legend(loc="upper center", frameon=False)
+    bottom.set(xlabel="horizontal distance x (m)", ylabel=f"y − y_cycloid ({unit})")
+    bottom.legend(loc="best", frameon=False)
+    plt.after_layout(lambda: exaggeration_note(top))
+    return figure

@@ -1,0 +1,106 @@
+"""The ``trends`` figure: minimum time, trough depth ``y0 - min y`` and final speed against
+``c``, a column per drag law, with the coefficients that were infeasible or failed marked."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brach_ocp.api import solve
+from brach_ocp.plotting.data import StudyData
+from brach_ocp.plotting.style import (
+    DENSE,
+    METHOD_MARKERS,
+    REFERENCE,
+    Figures,
+    fitting_unit,
+    law_title,
+)
+from brach_ocp.studies.report import C_UNITS
+
+_INFEASIBLE = ("infeasible_energy", "infeasible_drag")
+_QUANTITIES = (
+    ("final_time", "minimum time (s)"),
+    ("depth", "trough depth\ny0 − min y (m)"),
+    ("final_speed", "final speed (m/s)"),
+)
+
+
+def trends_figure(plt: Figures, data: StudyData, law: None = None):
+    """Minimum time, trough depth and final speed against ``c``, one column per law."""
+    laws = [law for law in data.laws if law != "none"] or data.laws
+    figure, axes = plt.subplots(
+        3, len(laws), figsize=(min(2.6 * len(laws) + 0.8, 9.0), 6.4), squeeze=False, sharex="col"
+    )
+    problem = data.frictionless()
+    exact = solve(problem, "analytic")
+    reference = {
+        "final_time": exact.final_time,
+        "depth": problem.y0 - exact.lowest_point[1],
+        "final_speed": exact.final_speed,
+    }
+    for column, name in enumerate(laws):
+        every = [r["c"] for r in data.rows if r["drag"] == name]
+        factor, unit = fitting_unit(np.array(every or [0.0]), C_UNITS.get(name, ""))
+        _trend_column(axes[:, column], data, name, (problem.y0, factor))
+        for panel, (key, label) in zip(axes[:, column], _QUANTITIES, strict=True):
+            panel.axhline(reference[key], **REFERENCE, label="no drag")
+            if column == 0:
+                panel.set_ylabel(label)
+        axes[-1, column].set_xlabel(f"c ({unit})" if unit.strip() else "c")
+        axes[0, column].set_title(law_title(name))
+    handles = {}
+    for panel in axes[0]:
+        for handle, label in zip(*panel.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    axes[0, 0].legend(handles.values(), handles.keys(), loc="best", frameon=False)
+    return figure
+
+
+def _trend_column(panels, data: StudyData, law: str, scales: tuple[float, float]) -> None:
+    """The three trends of one law, each method's points, and the unsolved coefficients.
+
+    ``scales`` are the start height ``y0`` and the factor ``c`` is plotted with.
+    """
+    y0, factor = scales
+    for index, method in enumerate(data.methods):
+        rows = data.rows_of(law, method)
+        if not rows:
+            continue
+        c = np.array([r["c"] for r in rows]) * factor
+        values = {
+            "final_time": [r["final_time"] for r in rows],
+            "depth": [y0 - r["lowest_y"] for r in rows],
+            "final_speed": [r["final_speed"] for r in rows],
+        }
+        dense = len(c) >= DENSE
+        style = {
+            **METHOD_MARKERS[index % len(METHOD_MARKERS)],
+            "color": f"C{index}",
+            "linestyle": "-" if dense and index == 0 else "none",
+            "label": method,
+        }
+        if dense:
+            style["markersize"] = 0
+        for panel, (key, _) in zip(panels, _QUANTITIES, strict=True):
+            panel.plot(c, values[key], **style)
+    _mark_unsolved(panels, data, law, factor)
+
+
+def _mark_unsolved(panels, data: StudyData, law: str, factor: float) -> None:
+    """Dashed verticals at the coefficients the primary method did not solve, and x limits
+    that take in every coefficient of the sweep."""
+    failed = data.rows_of(law, data.primary, success=False)
+    kinds = {
+        "infeasible (energy bound)": [r["c"] for r in failed if r["status"] in _INFEASIBLE],
+        "not solved": [r["c"] for r in failed if r["status"] not in _INFEASIBLE],
+    }
+    for (label, c), colour in zip(kinds.items(), ("C3", "C1"), strict=True):
+        for k, value in enumerate(c):
+            for panel in panels:
+                line = {"color": colour, "linestyle": "--", "linewidth": 0.9}
+                panel.axvline(value * factor, **line, label=label if k == 0 else None)
+    every = [r["c"] * factor for r in data.rows if r["drag"] == law]
+    if every:
+        low, high = min(every), max(every)
+        margin = 0.05 * (high - low) or 0.05 * abs(high) or 1.0
+        panels[-1].set_xlim(low - margin, high + margin)
