@@ -80,7 +80,7 @@ def test_readme_cites_documents_not_issue_numbers():
 def test_readme_documents_every_command_line_option():
     import argparse
 
-    from brach_ocp.cli import build_parser
+    from brach_ocp.cli_parser import build_parser
 
     commands = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     text = " ".join(README.split())
