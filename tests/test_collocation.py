@@ -2,6 +2,7 @@
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 from references import (
@@ -13,6 +14,7 @@ from references import (
 )
 
 import brach_ocp as bo
+from brach_ocp.methods.collocation import Grid, collocation_transcription
 from brach_ocp.model.cycloid import solve_cycloid
 
 CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # the default grid, relative
@@ -191,3 +193,43 @@ def test_strong_linear_drag_climbs_first_and_is_solved_in_the_time_form():
     estimate = shooting.stats["error_estimate"]
     assert estimate <= 1e-3
     assert abs(shooting.final_time / solution.final_time - 1) <= estimate
+
+
+DERIVATIVE_TOL = 1e-12  # relative to the largest entry: the same derivatives, summed otherwise
+
+
+@pytest.mark.parametrize(("form", "points"), [("graph", "legendre"), ("time", "radau")])
+def test_assembled_derivatives_are_casadis_derivatives_of_the_nlp(form, points):
+    """Ipopt's gradient, Jacobian and Hessian assembled from the mapped interval derivatives
+    equal CasADi's MX derivatives of the whole NLP, on a non-uniform mesh."""
+    problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    grid = Grid(form, 6, 3, points, 1e-10, 100)
+    transcription = collocation_transcription(problem.time_model, grid)
+    nlp, solver = transcription._nlp, transcription.solver(False)
+    rng = np.random.default_rng(0)
+    mesh = rng.uniform(0.5, 1.5, grid.intervals)
+    mesh /= mesh.sum()
+    noise = 0.01 * rng.standard_normal(transcription.variables.size)
+    x = transcription.initial_guess(problem, mesh, None) + noise
+    lam_g = rng.standard_normal(transcription.constraints.size)
+    p = np.concatenate([problem.parameters, mesh])
+    lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam", lam_g.size)
+    lagrangian = lam_f * nlp["f"] + ca.dot(lam, nlp["g"])
+    reference = ca.Function(
+        "reference",
+        [nlp["x"], nlp["p"], lam_f, lam],
+        [
+            ca.gradient(nlp["f"], nlp["x"]),
+            ca.jacobian(nlp["g"], nlp["x"]),
+            ca.triu(ca.hessian(lagrangian, nlp["x"])[0]),
+        ],
+    )(x, p, 0.7, lam_g)
+    assembled = (
+        solver.get_function("nlp_grad_f")(x, p)[1],
+        solver.get_function("nlp_jac_g")(x, p)[1],
+        solver.get_function("nlp_hess_l")(x, p, 0.7, lam_g),
+    )
+    for ours, theirs in zip(assembled, reference, strict=True):
+        ours, theirs = np.array(ca.densify(ours)), np.array(ca.densify(theirs))
+        scale = np.max(np.abs(theirs))
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=DERIVATIVE_TOL * scale)

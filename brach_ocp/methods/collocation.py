@@ -5,6 +5,11 @@ mesh of polynomial pieces: the states satisfy the dynamics (the speed from const
 the collocation points, are continuous at the nodes, and the cost is the matching Gauss or
 Radau quadrature. The boundary conditions (10)/(25) fix the end nodes; the final speed is free.
 The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` of (20).
+
+The NLP is one interval's SX functions (:func:`glide_interval`) mapped over the mesh, and
+Ipopt's gradient, Jacobian and Hessian are assembled from the interval's
+(:mod:`~brach_ocp.methods.interval_derivatives`): building it takes time linear in the number
+of intervals.
 """
 
 from __future__ import annotations
@@ -29,6 +34,11 @@ from brach_ocp.methods.direct import (
     multiplier_from_costate,
     refinement_ladder,
     resimulation_error,
+)
+from brach_ocp.methods.interval_derivatives import (
+    IntervalDerivatives,
+    interval_derivatives,
+    nlp_derivatives,
 )
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
@@ -149,34 +159,27 @@ class CollocationTranscription(DirectTranscription):
         self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._guesses: dict[tuple, np.ndarray] = {}
         n, d = grid.intervals, grid.degree
-        self.scheme = scheme = CollocationScheme.make(d, grid.points)
-        variables = self.variables = Layout()
-        nodes = variables.add("nodes", form.n_states, n + 1)
-        inner = variables.add("inner", form.n_states, n * d)
-        controls = variables.add("controls", 1, n * d)
-        duration = variables.add("duration", 1, 1)
-        problem_data = form.model.parameters.symbol("p")
-        mesh = ca.SX.sym("mesh", 1, n)
+        self.scheme = CollocationScheme.make(d, grid.points)
         self._mapped_dynamics = form.dynamics().map(n * d)
-        rates, running = self._mapped_dynamics(inner, controls, duration, problem_data)
-        defects, continuity = [], []
-        for k in range(n):
-            block = ca.horzcat(nodes[:, k], inner[:, k * d : (k + 1) * d])
-            slope_poly = ca.mtimes(block, scheme.derivative[:, 1:]) / mesh[k]
-            defects.append(rates[:, k * d : (k + 1) * d] - slope_poly)
-            continuity.append(nodes[:, k + 1] - ca.mtimes(block, scheme.end))
-        self.constraints = Layout()
-        self.constraints.add_expression("collocation", ca.horzcat(*defects))
-        self.constraints.add_expression("continuity", ca.horzcat(*continuity))
-        interval_costs = ca.mtimes(scheme.weights[None, :], ca.reshape(running, d, n)) * mesh
-        self._finish(
-            ca.sum2(interval_costs),
-            ca.vertcat(problem_data, mesh.T),
-            grid.tol,
-            grid.max_iter,
-        )
-        interval = interval_resimulator(form, scheme.tau[1:])
-        self._chained, self._local = interval.mapaccum(n), interval.map(n)
+        self.variables, arguments = mapped_arguments(form, n, d)
+        self._build_nlp(glide_interval(form.name, form.time_model, d, grid.points), arguments)
+        resimulator = interval_resimulator(form, self.scheme.tau[1:])
+        self._chained, self._local = resimulator.mapaccum(n), resimulator.map(n)
+
+    def _build_nlp(self, interval: GlideInterval, arguments: tuple[ca.MX, ...]) -> None:
+        """The NLP of ``interval`` mapped over the intervals (``arguments``), with Ipopt's
+        derivatives assembled from the interval's (:func:`nlp_derivatives`)."""
+        n, d = self.grid.intervals, self.grid.degree
+        defects, continuity = interval.constraints.map(n)(*arguments)
+        self.constraints = Layout(ca.MX)
+        self.constraints.add_expression("collocation", ca.reshape(defects, -1, n * d))
+        self.constraints.add_expression("continuity", continuity)
+        cost = ca.sum2(interval.cost.map(n)(*arguments[2:]))
+        parameters = ca.vertcat(arguments[-2], arguments[-1].T)
+        nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
+        layouts = (self.variables, self.constraints)
+        derivatives = nlp_derivatives(nlp, interval.derivatives, arguments, layouts)
+        self._finish(cost, parameters, self.grid.tol, self.grid.max_iter, derivatives)
 
     def _resimulation(self, problem: Problem, w: np.ndarray, mesh) -> tuple:
         """Re-simulate the solved control from ``x0``: ``(end state, cost, lowest speed)``."""
@@ -393,6 +396,74 @@ class CollocationTranscription(DirectTranscription):
         inner = duals["collocation"][speed_row].reshape(n, d) / weights
         costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order]
         return multiplier_from_costate(self.form, problem, costate, speeds)
+
+
+def mapped_arguments(form: Form, intervals: int, degree: int) -> tuple[Layout, tuple]:
+    """The NLP variables (blocks ``nodes``, ``inner``, ``controls``, ``duration``) and the
+    inputs of :func:`glide_interval` mapped over the intervals: the variables, a column per
+    interval, then the problem data ``p`` and the interval widths ``mesh`` (a row)."""
+    states = form.n_states
+    variables = Layout(ca.MX)
+    nodes = variables.add("nodes", states, intervals + 1)
+    inner = variables.add("inner", states, intervals * degree)
+    controls = variables.add("controls", 1, intervals * degree)
+    duration = variables.add("duration", 1, 1)
+    return variables, (
+        nodes[:, :intervals],
+        nodes[:, 1:],
+        ca.reshape(inner, states * degree, intervals),
+        ca.reshape(controls, degree, intervals),
+        duration,
+        form.model.parameters.symbol("p", ca.MX),
+        ca.MX.sym("mesh", 1, intervals),
+    )
+
+
+@dataclass(frozen=True)
+class GlideInterval:
+    """The SX functions of one collocation interval of width ``h_k`` (in ``x`` or ``τ``).
+
+    Attributes
+    ----------
+    constraints : casadi.Function
+        ``(X_k, X_{k+1}, inner, U, T, p, h_k) -> (defects, continuity)``: the dynamics at the
+        collocation points, ``f - Σ_j C_j X_j / h_k``, and ``X_{k+1} - Σ_j D_j X_j``.
+    cost : casadi.Function
+        ``(inner, U, T, p, h_k) -> h_k Σ_r B_r L_r``, the quadrature of the running cost.
+    derivatives : IntervalDerivatives
+        Those of the constraints and of the cost with respect to ``(X_k, X_{k+1}, inner, U,
+        T)``.
+    """
+
+    constraints: ca.Function
+    cost: ca.Function
+    derivatives: IntervalDerivatives
+
+
+@bounded_cache
+def glide_interval(
+    form_name: str, model: OptimalControlModel, degree: int, points: str
+) -> GlideInterval:
+    """The interval of the form ``form_name`` of ``model``, built and differentiated once for
+    every mesh and number of intervals (the width is an input)."""
+    form = FORMS[form_name](model)
+    scheme = CollocationScheme.make(degree, points)
+    nz = form.n_states
+    first, last = ca.SX.sym("X0", nz), ca.SX.sym("X1", nz)
+    inner, controls = ca.SX.sym("Xc", nz, degree), ca.SX.sym("U", 1, degree)
+    duration, p, width = ca.SX.sym("T"), form.model.parameters.symbol("p"), ca.SX.sym("h")
+    rates, running = form.dynamics().map(degree)(inner, controls, duration, p)
+    block = ca.horzcat(first, inner)
+    defects = rates - ca.mtimes(block, scheme.derivative[:, 1:]) / width
+    continuity = last - ca.mtimes(block, scheme.end)
+    cost = ca.mtimes(scheme.weights[None, :], running.T) * width
+    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, width]
+    outputs = ca.vertcat(ca.vec(defects), continuity)
+    return GlideInterval(
+        constraints=ca.Function("glide_interval", inputs, [ca.vec(defects), continuity]),
+        cost=ca.Function("glide_interval_cost", inputs[2:], [cost]),
+        derivatives=interval_derivatives(inputs, outputs, cost),
+    )
 
 
 @bounded_cache

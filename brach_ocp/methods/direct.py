@@ -91,7 +91,12 @@ class DirectTranscription:
 
     form: Form
 
-    def _finish(self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int) -> None:
+    def _finish(
+        self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int, options: dict | None = None
+    ) -> None:
+        """Keep the NLP; its solvers get :func:`ipopt_options` and the given nlpsol
+        ``options`` (say, the NLP's own derivative functions)."""
+        self._options = options or {}
         self._nlp = {
             "x": self.variables.vector,
             "p": parameters,
@@ -108,7 +113,7 @@ class DirectTranscription:
             name = f"{self.form.name}_{'warm' if warm else 'cold'}"
             with charged(self):  # built on first use: its memory belongs to this entry
                 self._solvers[warm] = ca.nlpsol(
-                    name, "ipopt", self._nlp, ipopt_options(*self._settings, warm)
+                    name, "ipopt", self._nlp, ipopt_options(*self._settings, warm) | self._options
                 )
         return self._solvers[warm]
 

@@ -24,6 +24,12 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation import CollocationScheme
+from brach_ocp.methods.interval_derivatives import (
+    IntervalDerivatives,
+    interval_derivatives,
+    mapped,
+    nlp_derivatives,
+)
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     COLD,
@@ -54,6 +60,9 @@ LINEAR_SOLVER = {"ipopt.mumps_pivot_order": 6}
 #: regularization up to 1e20 and the warm start failed Ipopt's restoration; unscaled, the
 #: same start converges in one iteration (docs/aircraft.md §2).
 WARM_LINEAR_SOLVER = {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+
+#: Threads of the mapped interval functions and derivatives.
+THREADS = 2
 
 
 @dataclass(frozen=True)
@@ -131,15 +140,18 @@ class OcpCollocation:
             ca.DM(np.full((1, n), 1.0 / n)),
         )
         ends = (nodes[:, :n], nodes[:, 1:])
-        defects, continuity, path = _mapped(functions.constraints, n)(*ends, *arguments)
-        costs = _mapped(functions.cost, n)(*arguments)
+        defects, continuity, path = mapped(functions.constraints, n, THREADS)(*ends, *arguments)
+        costs = mapped(functions.cost, n, THREADS)(*arguments)
         g = self.constraints = Layout()
         g.add_expression("collocation", ca.reshape(defects, nz, n * d))
         g.add_expression("continuity", continuity)
         if path_constraints:
             g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        options = self._derivatives(nlp, functions, (*ends, *arguments)) | LINEAR_SOLVER
+        derivatives = nlp_derivatives(
+            nlp, functions.derivatives, (*ends, *arguments), (v, g), THREADS
+        )
+        options = derivatives | LINEAR_SOLVER
         self._solvers = make_solvers(
             "ocp_collocation",
             nlp,
@@ -149,69 +161,6 @@ class OcpCollocation:
             WARM_LINEAR_SOLVER,
             owner=self,
         )
-
-    def _derivatives(
-        self, nlp: dict, functions: IntervalFunctions, arguments: tuple
-    ) -> dict[str, ca.Function]:
-        """Ipopt's ``jac_g`` and ``hess_lag`` from the interval's sparse SX derivatives, mapped
-        over the intervals (``arguments``: the mapped interval's) and placed in the NLP's
-        rows and columns (docs/aircraft.md §1).
-
-        CasADi's own MX derivatives of the mapped interval seed it with one direction per
-        column colour (about 30), which made the climb's constraint Jacobian 4.5 times as
-        costly. Each constraint row belongs to one interval, so the Jacobian's nonzeros are
-        the intervals' permuted; the Hessian's add up where intervals share a variable (the
-        duration).
-        """
-        n, size = self.grid.intervals, self.variables.size
-        columns, rows = self._local_indices()
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.constraints.size)
-        lam_local = ca.reshape(lam_g[rows.ravel(order="F").tolist()], rows.shape[0], n)
-        jac_values = _mapped(functions.jacobian, n)(*arguments)
-        hess_values = _mapped(functions.hessian, n)(*arguments, lam_f, lam_local)
-        jacobian = _assembled(
-            functions.jacobian_pattern, jac_values, rows, columns, (self.constraints.size, size)
-        )
-        hessian = _assembled(functions.hessian_pattern, hess_values, columns, columns, (size, size))
-        jac_g = ca.Function(
-            "nlp_jac_g", [nlp["x"], nlp["p"]], [nlp["g"], jacobian], ["x", "p"], ["g", "jac_g_x"]
-        )
-        hess_lag = ca.Function(
-            "nlp_hess_l",
-            [nlp["x"], nlp["p"], lam_f, lam_g],
-            [hessian],
-            ["x", "p", "lam_f", "lam_g"],
-            ["triu_hess_gamma_x_x"],
-        )
-        return {"jac_g": jac_g, "hess_lag": hess_lag}
-
-    def _local_indices(self) -> tuple[np.ndarray, np.ndarray]:
-        """NLP variable and constraint indices of each interval's inputs ``(ζ_k, ζ_{k+1},
-        inner, U, Θ)`` and outputs ``(defects, continuity, path)``: column ``k`` for
-        interval ``k``."""
-        n = self.grid.intervals
-
-        def indices(layout: Layout) -> dict[str, np.ndarray]:
-            blocks = layout.unpack(np.arange(layout.size))
-            return {name: block.astype(int) for name, block in blocks.items()}
-
-        def per_interval(block: np.ndarray) -> np.ndarray:
-            return block.reshape(-1, n, order="F")
-
-        variables, constraints = indices(self.variables), indices(self.constraints)
-        columns = np.vstack(
-            [
-                variables["nodes"][:, :n],
-                variables["nodes"][:, 1:],
-                per_interval(variables["inner"]),
-                per_interval(variables["controls"]),
-                np.tile(variables["duration"], (1, n)),
-            ]
-        )
-        outputs = [per_interval(constraints["collocation"]), constraints["continuity"]]
-        if self.path_constraints:
-            outputs.append(per_interval(constraints["path"]))
-        return columns, np.vstack(outputs)
 
     @cached_property
     def inner_tau(self) -> np.ndarray:
@@ -368,20 +317,14 @@ class IntervalFunctions:
         variables (module docstring).
     cost : casadi.Function
         ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
-    jacobian, hessian : casadi.Function
-        The nonzeros of the constraints' Jacobian with respect to ``(ζ_k, ζ_{k+1}, inner, U,
-        Θ)`` and of the upper triangle of the Hessian of ``σ cost + λᵀ constraints`` (the
-        ``constraints`` inputs, then ``σ`` and ``λ``).
-    jacobian_pattern, hessian_pattern : casadi.Sparsity
-        Where those nonzeros sit.
+    derivatives : IntervalDerivatives
+        Those of the constraints and of the cost with respect to ``(ζ_k, ζ_{k+1}, inner, U,
+        Θ)``.
     """
 
     constraints: ca.Function
     cost: ca.Function
-    jacobian: ca.Function
-    hessian: ca.Function
-    jacobian_pattern: ca.Sparsity
-    hessian_pattern: ca.Sparsity
+    derivatives: IntervalDerivatives
 
 
 @bounded_cache
@@ -427,20 +370,10 @@ def interval_functions(
     cost = ca.cse(width * duration * ca.dot(running, ca.DM(scheme.weights)))
     inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0, width]
     splits = [int(k) for k in np.cumsum((0, nz * degree, nz, len(path_constraints) * degree))]
-    decisions = ca.vertcat(*inputs[:5])
-    lam, sigma = ca.SX.sym("lam", outputs.numel()), ca.SX.sym("sigma")
-    jacobian = ca.cse(ca.jacobian(outputs, decisions))
-    hessian = ca.triu(ca.hessian(sigma * cost + ca.dot(lam, outputs), decisions)[0])
-    hessian = ca.cse(hessian)
     return IntervalFunctions(
         constraints=ca.Function("interval", inputs, ca.vertsplit(outputs, splits)),
         cost=ca.Function("interval_cost", inputs[2:], [cost]),
-        jacobian=ca.Function("interval_jac", inputs, [ca.vertcat(*jacobian.nonzeros())]),
-        hessian=ca.Function(
-            "interval_hess", [*inputs, sigma, lam], [ca.vertcat(*hessian.nonzeros())]
-        ),
-        jacobian_pattern=jacobian.sparsity(),
-        hessian_pattern=hessian.sparsity(),
+        derivatives=interval_derivatives(inputs, outputs, cost),
     )
 
 
@@ -458,30 +391,6 @@ def _path_values(model, path_constraints, times, z, u, p) -> ca.SX:
     values = ca.vertcat(*(c.expression(*args) for c in path_constraints))
     function = ca.Function("path", [s, zs, us, ps], [values])
     return function.map(times.shape[1])(times, z, u, p)
-
-
-def _mapped(function: ca.Function, intervals: int) -> ca.Function:
-    """``function`` mapped over the intervals on two threads."""
-    return function.map(intervals, "thread", 2)
-
-
-def _assembled(
-    pattern: ca.Sparsity, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
-) -> ca.MX:
-    """The sparse NLP matrix of ``shape`` whose entries are the sums of the intervals'
-    ``values`` (nonzeros of the local ``pattern``, a column per interval) placed at the
-    NLP ``rows`` and ``columns`` of each interval's local rows and columns."""
-    local_rows, local_columns = pattern.get_triplet()
-    placed_rows = rows[local_rows, :].ravel(order="F")
-    placed_columns = columns[local_columns, :].ravel(order="F")
-    keys, entry = np.unique(placed_columns * shape[0] + placed_rows, return_inverse=True)
-    summing = ca.DM(
-        ca.Sparsity.triplet(keys.size, entry.size, entry.tolist(), list(range(entry.size))), 1.0
-    )
-    sparsity = ca.Sparsity.triplet(
-        shape[0], shape[1], (keys % shape[0]).tolist(), (keys // shape[0]).tolist()
-    )
-    return ca.MX(sparsity, ca.mtimes(summing, ca.vec(values)))
 
 
 @bounded_cache

@@ -1,0 +1,199 @@
+"""Ipopt's derivatives of a collocation NLP, assembled from those of one interval.
+
+Both collocation transcriptions (the glide's, :mod:`~brach_ocp.methods.collocation`, and the
+generic pipeline's, :mod:`~brach_ocp.methods.ocp_collocation`) stack their variables as the
+blocks ``nodes`` (states at the ``N + 1`` nodes), ``inner`` (states at the collocation points),
+``controls`` and ``duration``, and their constraints block by block, each block a column (or
+``d`` columns) per interval. Every constraint row then belongs to one interval and depends
+only on that interval's ``(ζ_k, ζ_{k+1}, inner, U, Θ)``. The constraint Jacobian's nonzeros
+are the intervals' own, permuted; the Lagrangian Hessian's add up where intervals share a
+variable (the duration). Differentiating one interval in SX and mapping the result over the
+intervals (docs/aircraft.md §1) builds in time linear in ``N`` and spares CasADi the sparsity
+detection and colouring of the whole NLP's derivatives. (CasADi's own MX derivatives of the
+mapped interval seed it with one direction per column colour, about 30, which made the
+climb's constraint Jacobian 4.5 times as costly to evaluate.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.methods.layout import Layout
+
+#: Number of the interval inputs ``(ζ_k, ζ_{k+1}, inner, U, Θ)`` that are NLP variables; the
+#: inputs after them (problem data, mesh) are parameters.
+DECISIONS = 5
+
+
+@dataclass(frozen=True)
+class IntervalDerivatives:
+    """The nonzeros of one interval's derivatives and where they sit.
+
+    Attributes
+    ----------
+    gradient : casadi.Function
+        The interval inputs ``->`` the nonzeros of the gradient of its cost with respect to
+        its :data:`DECISIONS` first inputs.
+    jacobian : casadi.Function
+        The interval inputs ``->`` the nonzeros of the Jacobian of its constraints with
+        respect to the same inputs.
+    hessian : casadi.Function
+        The interval inputs, then ``σ`` and ``λ`` ``->`` the nonzeros of the upper triangle of
+        the Hessian of ``σ cost + λᵀ constraints`` with respect to the same inputs.
+    gradient_pattern, jacobian_pattern, hessian_pattern : casadi.Sparsity
+        The local sparsity of those nonzeros.
+    """
+
+    gradient: ca.Function
+    jacobian: ca.Function
+    hessian: ca.Function
+    gradient_pattern: ca.Sparsity
+    jacobian_pattern: ca.Sparsity
+    hessian_pattern: ca.Sparsity
+
+
+def interval_derivatives(inputs: list[ca.SX], outputs: ca.SX, cost: ca.SX) -> IntervalDerivatives:
+    """Differentiate one interval: its constraints ``outputs`` and its ``cost``, SX expressions
+    of the symbols ``inputs`` (the :data:`DECISIONS` variables first).
+
+    Common subexpressions of the derivatives are merged (``ca.cse``).
+    """
+    decisions = ca.vertcat(*inputs[:DECISIONS])
+    lam, sigma = ca.SX.sym("lam", outputs.numel()), ca.SX.sym("sigma")
+    gradient = ca.cse(ca.gradient(cost, decisions))
+    jacobian = ca.cse(ca.jacobian(outputs, decisions))
+    lagrangian = sigma * cost + ca.dot(lam, outputs)
+    hessian = ca.cse(ca.triu(ca.hessian(lagrangian, decisions)[0]))
+    return IntervalDerivatives(
+        gradient=ca.Function("interval_grad", inputs, [ca.vertcat(*gradient.nonzeros())]),
+        jacobian=ca.Function("interval_jac", inputs, [ca.vertcat(*jacobian.nonzeros())]),
+        hessian=ca.Function(
+            "interval_hess", [*inputs, sigma, lam], [ca.vertcat(*hessian.nonzeros())]
+        ),
+        gradient_pattern=gradient.sparsity(),
+        jacobian_pattern=jacobian.sparsity(),
+        hessian_pattern=hessian.sparsity(),
+    )
+
+
+def mapped(function: ca.Function, intervals: int, threads: int = 1) -> ca.Function:
+    """``function`` mapped over the intervals, serially or on ``threads`` threads."""
+    if threads > 1:
+        return function.map(intervals, "thread", threads)
+    return function.map(intervals)
+
+
+def nlp_derivatives(
+    nlp: dict,
+    derivatives: IntervalDerivatives,
+    arguments: tuple,
+    layouts: tuple[Layout, Layout],
+    threads: int = 1,
+) -> dict[str, ca.Function]:
+    """Ipopt's ``grad_f``, ``jac_g`` and ``hess_lag`` (nlpsol options) of the MX ``nlp``.
+
+    Parameters
+    ----------
+    nlp : dict
+        The NLP (``x``, ``p``, ``f``, ``g``), in MX; ``f`` the sum of the interval costs.
+    derivatives : IntervalDerivatives
+        Those of one interval.
+    arguments : tuple
+        The inputs of the interval mapped over the intervals (a column per interval, or one
+        value for all).
+    layouts : tuple of Layout
+        The NLP's variables and constraints (module docstring).
+    threads : int
+        Threads of the mapped derivatives.
+
+    Returns
+    -------
+    dict
+        The functions ``grad_f``, ``jac_g`` and ``hess_lag``.
+    """
+    variables, constraints = layouts
+    columns, rows = interval_indices(variables, constraints)
+    intervals = rows.shape[1]
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", constraints.size)
+    lam_local = ca.reshape(lam_g[rows.ravel(order="F").tolist()], rows.shape[0], intervals)
+    grad_values = mapped(derivatives.gradient, intervals, threads)(*arguments)
+    jac_values = mapped(derivatives.jacobian, intervals, threads)(*arguments)
+    hess_values = mapped(derivatives.hessian, intervals, threads)(*arguments, lam_f, lam_local)
+    size = variables.size
+    gradient = assembled(
+        derivatives.gradient_pattern, grad_values, columns, np.zeros((1, intervals), int), (size, 1)
+    )
+    jacobian = assembled(
+        derivatives.jacobian_pattern, jac_values, rows, columns, (constraints.size, size)
+    )
+    hessian = assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size))
+    grad_f = ca.Function(
+        "nlp_grad_f", [nlp["x"], nlp["p"]], [nlp["f"], gradient], ["x", "p"], ["f", "grad_f_x"]
+    )
+    jac_g = ca.Function(
+        "nlp_jac_g", [nlp["x"], nlp["p"]], [nlp["g"], jacobian], ["x", "p"], ["g", "jac_g_x"]
+    )
+    hess_lag = ca.Function(
+        "nlp_hess_l",
+        [nlp["x"], nlp["p"], lam_f, lam_g],
+        [hessian],
+        ["x", "p", "lam_f", "lam_g"],
+        ["triu_hess_gamma_x_x"],
+    )
+    return {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
+
+
+def interval_indices(variables: Layout, constraints: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """NLP variable indices of each interval's inputs ``(ζ_k, ζ_{k+1}, inner, U, Θ)`` and
+    constraint indices of its outputs (the constraint blocks in order): column ``k`` for
+    interval ``k``.
+
+    The local order of the inputs follows that of the NLP's variables, so the upper triangle
+    of an interval's Hessian lands in the upper triangle of the NLP's.
+    """
+    blocks = _indices(variables)
+    intervals = blocks["nodes"].shape[1] - 1
+    columns = np.vstack(
+        [
+            blocks["nodes"][:, :intervals],
+            blocks["nodes"][:, 1:],
+            _per_interval(blocks["inner"], intervals),
+            _per_interval(blocks["controls"], intervals),
+            np.tile(blocks["duration"], (1, intervals)),
+        ]
+    )
+    rows = np.vstack([_per_interval(block, intervals) for block in _indices(constraints).values()])
+    return columns, rows
+
+
+def _indices(layout: Layout) -> dict[str, np.ndarray]:
+    """The vector indices of each block of ``layout``, in the block's shape."""
+    blocks = layout.unpack(np.arange(layout.size))
+    return {name: block.astype(int) for name, block in blocks.items()}
+
+
+def _per_interval(block: np.ndarray, intervals: int) -> np.ndarray:
+    """A block with ``intervals`` (groups of) columns as one column per interval."""
+    return block.reshape(-1, intervals, order="F")
+
+
+def assembled(
+    pattern: ca.Sparsity, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
+) -> ca.MX:
+    """The sparse NLP matrix of ``shape`` whose entries are the sums of the intervals'
+    ``values`` (nonzeros of the local ``pattern``, a column per interval) placed at the
+    NLP ``rows`` and ``columns`` of each interval's local rows and columns."""
+    local_rows, local_columns = pattern.get_triplet()
+    placed_rows = rows[local_rows, :].ravel(order="F")
+    placed_columns = columns[local_columns, :].ravel(order="F")
+    keys, entry = np.unique(placed_columns * shape[0] + placed_rows, return_inverse=True)
+    summing = ca.DM(
+        ca.Sparsity.triplet(keys.size, entry.size, entry.tolist(), list(range(entry.size))), 1.0
+    )
+    sparsity = ca.Sparsity.triplet(
+        shape[0], shape[1], (keys % shape[0]).tolist(), (keys // shape[0]).tolist()
+    )
+    return ca.MX(sparsity, ca.mtimes(summing, ca.vec(values)))
