@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import brach_ocp as bo
-from brach_ocp.methods.collocation import CollocationTranscription, Grid
+from brach_ocp.methods.collocation import CollocationTranscription, Grid, collocation_transcription
 from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
 from brach_ocp.studies import StudyConfig
@@ -146,14 +146,30 @@ def bench_peers() -> None:
 
 
 SCALING_INTERVALS = (20, 40, 80, 160, 320, 640)
+#: Builds timed per grid in the scaling section (their median is the figure).
+SCALING_BUILDS = 3
+
+
+def built_and_solved_ms(problem: bo.Problem, intervals: int) -> float:
+    """CPU time of a solve on ``intervals`` whose transcription is built anew, in ms."""
+    collocation_transcription.cache_clear()
+    return cpu_ms(partial(bo.solve, problem, intervals=intervals, accuracy=0.0))
 
 
 def bench_scaling() -> None:
-    """Solve time against the number of intervals (one level, ``accuracy=0``): fitted exponent."""
+    """Solve time against the number of intervals (one level, ``accuracy=0``): fitted exponents.
+
+    "build + solve" is the median of :data:`SCALING_BUILDS` solves, each building its
+    transcription anew; the process has solved once before on another grid, so what every
+    grid shares (Ipopt's library, the interval functions) is not charged to the coarsest.
+    """
+    load_row()
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
+    bo.solve(problem, intervals=10, accuracy=0.0)
     first, solve = [], []
     for n in SCALING_INTERVALS:
-        first.append(cpu_ms(partial(bo.solve, problem, intervals=n, accuracy=0.0)))
+        builds = [built_and_solved_ms(problem, n) for _ in range(SCALING_BUILDS)]
+        first.append(statistics.median(builds))
         solve.append(
             statistics.median(
                 cpu_ms(partial(bo.solve, problem.with_(c=c), intervals=n, accuracy=0.0))

@@ -176,9 +176,8 @@ class CollocationTranscription(DirectTranscription):
         self.constraints.add_expression("continuity", continuity)
         cost = ca.sum2(interval.cost.map(n)(*arguments[2:]))
         parameters = ca.vertcat(arguments[-2], arguments[-1].T)
-        nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
-        layouts = (self.variables, self.constraints)
-        derivatives = nlp_derivatives(nlp, interval.derivatives, arguments, layouts)
+        symbols, layouts = (self.variables.vector, parameters), (self.variables, self.constraints)
+        derivatives = nlp_derivatives(symbols, interval.derivatives, arguments, layouts)
         self._finish(cost, parameters, self.grid.tol, self.grid.max_iter, derivatives)
 
     def _resimulation(self, problem: Problem, w: np.ndarray, mesh) -> tuple:

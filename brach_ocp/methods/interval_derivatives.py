@@ -35,11 +35,11 @@ class IntervalDerivatives:
     Attributes
     ----------
     gradient : casadi.Function
-        The interval inputs ``->`` the nonzeros of the gradient of its cost with respect to
-        its :data:`DECISIONS` first inputs.
+        The interval inputs ``->`` its cost and the nonzeros of the cost's gradient with
+        respect to its :data:`DECISIONS` first inputs.
     jacobian : casadi.Function
-        The interval inputs ``->`` the nonzeros of the Jacobian of its constraints with
-        respect to the same inputs.
+        The interval inputs ``->`` its constraints (stacked) and the nonzeros of their
+        Jacobian with respect to the same inputs.
     hessian : casadi.Function
         The interval inputs, then ``σ`` and ``λ`` ``->`` the nonzeros of the upper triangle of
         the Hessian of ``σ cost + λᵀ constraints`` with respect to the same inputs.
@@ -59,7 +59,8 @@ def interval_derivatives(inputs: list[ca.SX], outputs: ca.SX, cost: ca.SX) -> In
     """Differentiate one interval: its constraints ``outputs`` and its ``cost``, SX expressions
     of the symbols ``inputs`` (the :data:`DECISIONS` variables first).
 
-    Common subexpressions of the derivatives are merged (``ca.cse``).
+    Common subexpressions of the derivatives are merged (``ca.cse``). The value and its
+    derivative come from one function: mapped, it is called once per interval, not twice.
     """
     decisions = ca.vertcat(*inputs[:DECISIONS])
     lam, sigma = ca.SX.sym("lam", outputs.numel()), ca.SX.sym("sigma")
@@ -68,8 +69,8 @@ def interval_derivatives(inputs: list[ca.SX], outputs: ca.SX, cost: ca.SX) -> In
     lagrangian = sigma * cost + ca.dot(lam, outputs)
     hessian = ca.cse(ca.triu(ca.hessian(lagrangian, decisions)[0]))
     return IntervalDerivatives(
-        gradient=ca.Function("interval_grad", inputs, [ca.vertcat(*gradient.nonzeros())]),
-        jacobian=ca.Function("interval_jac", inputs, [ca.vertcat(*jacobian.nonzeros())]),
+        gradient=ca.Function("interval_grad", inputs, [cost, ca.vertcat(*gradient.nonzeros())]),
+        jacobian=ca.Function("interval_jac", inputs, [outputs, ca.vertcat(*jacobian.nonzeros())]),
         hessian=ca.Function(
             "interval_hess", [*inputs, sigma, lam], [ca.vertcat(*hessian.nonzeros())]
         ),
@@ -87,18 +88,19 @@ def mapped(function: ca.Function, intervals: int, threads: int = 1) -> ca.Functi
 
 
 def nlp_derivatives(
-    nlp: dict,
+    symbols: tuple[ca.MX, ca.MX],
     derivatives: IntervalDerivatives,
     arguments: tuple,
     layouts: tuple[Layout, Layout],
     threads: int = 1,
 ) -> dict[str, ca.Function]:
-    """Ipopt's ``grad_f``, ``jac_g`` and ``hess_lag`` (nlpsol options) of the MX ``nlp``.
+    """Ipopt's ``grad_f``, ``jac_g`` and ``hess_lag`` (nlpsol options) of an NLP whose cost
+    is the sum of the interval costs and whose constraints are the intervals'.
 
     Parameters
     ----------
-    nlp : dict
-        The NLP (``x``, ``p``, ``f``, ``g``), in MX; ``f`` the sum of the interval costs.
+    symbols : tuple of casadi.MX
+        The NLP's variables ``x`` and parameters ``p``.
     derivatives : IntervalDerivatives
         Those of one interval.
     arguments : tuple
@@ -116,11 +118,11 @@ def nlp_derivatives(
     """
     variables, constraints = layouts
     columns, rows = interval_indices(variables, constraints)
-    intervals = rows.shape[1]
+    intervals, placed = rows.shape[1], rows.ravel(order="F")
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", constraints.size)
-    lam_local = ca.reshape(lam_g[rows.ravel(order="F").tolist()], rows.shape[0], intervals)
-    grad_values = mapped(derivatives.gradient, intervals, threads)(*arguments)
-    jac_values = mapped(derivatives.jacobian, intervals, threads)(*arguments)
+    lam_local = ca.reshape(lam_g[placed.tolist()], rows.shape[0], intervals)
+    costs, grad_values = mapped(derivatives.gradient, intervals, threads)(*arguments)
+    values, jac_values = mapped(derivatives.jacobian, intervals, threads)(*arguments)
     hess_values = mapped(derivatives.hessian, intervals, threads)(*arguments, lam_f, lam_local)
     size = variables.size
     gradient = assembled(
@@ -130,15 +132,15 @@ def nlp_derivatives(
         derivatives.jacobian_pattern, jac_values, rows, columns, (constraints.size, size)
     )
     hessian = assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size))
+    g = ca.vec(values)[np.argsort(placed).tolist()]
+    x, p = symbols
     grad_f = ca.Function(
-        "nlp_grad_f", [nlp["x"], nlp["p"]], [nlp["f"], gradient], ["x", "p"], ["f", "grad_f_x"]
+        "nlp_grad_f", [x, p], [ca.sum2(costs), gradient], ["x", "p"], ["f", "grad_f_x"]
     )
-    jac_g = ca.Function(
-        "nlp_jac_g", [nlp["x"], nlp["p"]], [nlp["g"], jacobian], ["x", "p"], ["g", "jac_g_x"]
-    )
+    jac_g = ca.Function("nlp_jac_g", [x, p], [g, jacobian], ["x", "p"], ["g", "jac_g_x"])
     hess_lag = ca.Function(
         "nlp_hess_l",
-        [nlp["x"], nlp["p"], lam_f, lam_g],
+        [x, p, lam_f, lam_g],
         [hessian],
         ["x", "p", "lam_f", "lam_g"],
         ["triu_hess_gamma_x_x"],

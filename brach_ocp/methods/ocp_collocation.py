@@ -149,7 +149,7 @@ class OcpCollocation:
             g.add_expression("path", ca.reshape(path, len(path_constraints), n * d))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
         derivatives = nlp_derivatives(
-            nlp, functions.derivatives, (*ends, *arguments), (v, g), THREADS
+            (nlp["x"], p), functions.derivatives, (*ends, *arguments), (v, g), THREADS
         )
         options = derivatives | LINEAR_SOLVER
         self._solvers = make_solvers(
