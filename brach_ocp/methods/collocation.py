@@ -37,6 +37,7 @@ from brach_ocp.methods.direct import (
 )
 from brach_ocp.methods.interval_derivatives import (
     IntervalDerivatives,
+    IntervalFunction,
     interval_derivatives,
     nlp_derivatives,
 )
@@ -170,11 +171,12 @@ class CollocationTranscription(DirectTranscription):
         """The NLP of ``interval`` mapped over the intervals (``arguments``), with Ipopt's
         derivatives assembled from the interval's (:func:`nlp_derivatives`)."""
         n, d = self.grid.intervals, self.grid.degree
-        defects, continuity = interval.constraints.map(n)(*arguments)
+        defects, continuity = interval.constraints(arguments, n)
         self.constraints = Layout(ca.MX)
         self.constraints.add_expression("collocation", ca.reshape(defects, -1, n * d))
         self.constraints.add_expression("continuity", continuity)
-        cost = ca.sum2(interval.cost.map(n)(*arguments[2:]))
+        (costs,) = interval.cost(arguments[2:], n)
+        cost = ca.sum2(costs)
         parameters = ca.vertcat(arguments[-2], arguments[-1].T)
         symbols, layouts = (self.variables.vector, parameters), (self.variables, self.constraints)
         derivatives = nlp_derivatives(symbols, interval.derivatives, arguments, layouts)
@@ -424,18 +426,18 @@ class GlideInterval:
 
     Attributes
     ----------
-    constraints : casadi.Function
+    constraints : IntervalFunction
         ``(X_k, X_{k+1}, inner, U, T, p, h_k) -> (defects, continuity)``: the dynamics at the
         collocation points, ``f - Σ_j C_j X_j / h_k``, and ``X_{k+1} - Σ_j D_j X_j``.
-    cost : casadi.Function
+    cost : IntervalFunction
         ``(inner, U, T, p, h_k) -> h_k Σ_r B_r L_r``, the quadrature of the running cost.
     derivatives : IntervalDerivatives
         Those of the constraints and of the cost with respect to ``(X_k, X_{k+1}, inner, U,
         T)``.
     """
 
-    constraints: ca.Function
-    cost: ca.Function
+    constraints: IntervalFunction
+    cost: IntervalFunction
     derivatives: IntervalDerivatives
 
 
@@ -459,8 +461,8 @@ def glide_interval(
     inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, width]
     outputs = ca.vertcat(ca.vec(defects), continuity)
     return GlideInterval(
-        constraints=ca.Function("glide_interval", inputs, [ca.vec(defects), continuity]),
-        cost=ca.Function("glide_interval_cost", inputs[2:], [cost]),
+        constraints=IntervalFunction.make("glide_interval", inputs, [ca.vec(defects), continuity]),
+        cost=IntervalFunction.make("glide_interval_cost", inputs[2:], [cost]),
         derivatives=interval_derivatives(inputs, outputs, cost),
     )
 

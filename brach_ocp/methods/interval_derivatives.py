@@ -16,6 +16,7 @@ climb's constraint Jacobian 4.5 times as costly to evaluate.)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -27,6 +28,64 @@ from brach_ocp.methods.layout import Layout
 #: inputs after them (problem data, mesh) are parameters.
 DECISIONS = 5
 
+#: Intervals per call of a mapped interval function (:class:`IntervalFunction`).
+BLOCK = 8
+
+
+@dataclass(frozen=True)
+class IntervalFunction:
+    """An SX function of one interval, and the same of :data:`BLOCK` intervals side by side.
+
+    Every call of a function mapped over the intervals costs about 0.2 µs besides its
+    instructions, as much as a glide interval's constraints take: the intervals are
+    evaluated :data:`BLOCK` at a time by the block function mapped over the mesh, the rest
+    one by one.
+
+    Attributes
+    ----------
+    single : casadi.Function
+        The function of one interval.
+    block : casadi.Function
+        The same on :data:`BLOCK` intervals (inputs and outputs a column per interval).
+    """
+
+    single: ca.Function
+    block: ca.Function
+
+    @classmethod
+    def make(cls, name: str, inputs: list[ca.SX], outputs: list[ca.SX]) -> IntervalFunction:
+        """The interval function ``name`` of ``inputs`` (symbols) to ``outputs``."""
+        single = ca.Function(name, inputs, outputs)
+        return cls(single, single.map(BLOCK).expand())
+
+    def __call__(self, arguments: Sequence, intervals: int, threads: int = 1) -> list:
+        """The outputs on ``intervals`` intervals, a column per interval, from ``arguments``
+        with a column per interval, or one value for all; on ``threads`` threads."""
+        blocks, rest = divmod(intervals, BLOCK)
+        pieces = []
+        if blocks:
+            block = self._columns(arguments, 0, blocks * BLOCK)
+            pieces.append(_outputs(mapped(self.block, blocks, threads), block))
+        if rest:
+            remaining = self._columns(arguments, blocks * BLOCK, intervals)
+            pieces.append(_outputs(mapped(self.single, rest, threads), remaining))
+        return [ca.horzcat(*outputs) for outputs in zip(*pieces, strict=True)]
+
+    def _columns(self, arguments: Sequence, first: int, last: int) -> list:
+        """The arguments of the intervals ``first`` to ``last - 1``; one for all, whole."""
+        columns = []
+        for k, argument in enumerate(arguments):
+            width = self.single.size2_in(k)
+            whole = argument.shape[1] == width
+            columns.append(argument if whole else argument[:, first * width : last * width])
+        return columns
+
+
+def _outputs(function: ca.Function, arguments: list) -> list:
+    """The outputs of ``function`` on ``arguments``, as a list."""
+    outputs = function(*arguments)
+    return list(outputs) if isinstance(outputs, tuple) else [outputs]
+
 
 @dataclass(frozen=True)
 class IntervalDerivatives:
@@ -34,22 +93,22 @@ class IntervalDerivatives:
 
     Attributes
     ----------
-    gradient : casadi.Function
+    gradient : IntervalFunction
         The interval inputs ``->`` its cost and the nonzeros of the cost's gradient with
         respect to its :data:`DECISIONS` first inputs.
-    jacobian : casadi.Function
+    jacobian : IntervalFunction
         The interval inputs ``->`` its constraints (stacked) and the nonzeros of their
         Jacobian with respect to the same inputs.
-    hessian : casadi.Function
+    hessian : IntervalFunction
         The interval inputs, then ``σ`` and ``λ`` ``->`` the nonzeros of the upper triangle of
         the Hessian of ``σ cost + λᵀ constraints`` with respect to the same inputs.
     gradient_pattern, jacobian_pattern, hessian_pattern : casadi.Sparsity
         The local sparsity of those nonzeros.
     """
 
-    gradient: ca.Function
-    jacobian: ca.Function
-    hessian: ca.Function
+    gradient: IntervalFunction
+    jacobian: IntervalFunction
+    hessian: IntervalFunction
     gradient_pattern: ca.Sparsity
     jacobian_pattern: ca.Sparsity
     hessian_pattern: ca.Sparsity
@@ -69,9 +128,13 @@ def interval_derivatives(inputs: list[ca.SX], outputs: ca.SX, cost: ca.SX) -> In
     lagrangian = sigma * cost + ca.dot(lam, outputs)
     hessian = ca.cse(ca.triu(ca.hessian(lagrangian, decisions)[0]))
     return IntervalDerivatives(
-        gradient=ca.Function("interval_grad", inputs, [cost, ca.vertcat(*gradient.nonzeros())]),
-        jacobian=ca.Function("interval_jac", inputs, [outputs, ca.vertcat(*jacobian.nonzeros())]),
-        hessian=ca.Function(
+        gradient=IntervalFunction.make(
+            "interval_grad", inputs, [cost, ca.vertcat(*gradient.nonzeros())]
+        ),
+        jacobian=IntervalFunction.make(
+            "interval_jac", inputs, [outputs, ca.vertcat(*jacobian.nonzeros())]
+        ),
+        hessian=IntervalFunction.make(
             "interval_hess", [*inputs, sigma, lam], [ca.vertcat(*hessian.nonzeros())]
         ),
         gradient_pattern=gradient.sparsity(),
@@ -121,9 +184,9 @@ def nlp_derivatives(
     intervals, placed = rows.shape[1], rows.ravel(order="F")
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", constraints.size)
     lam_local = ca.reshape(lam_g[placed.tolist()], rows.shape[0], intervals)
-    costs, grad_values = mapped(derivatives.gradient, intervals, threads)(*arguments)
-    values, jac_values = mapped(derivatives.jacobian, intervals, threads)(*arguments)
-    hess_values = mapped(derivatives.hessian, intervals, threads)(*arguments, lam_f, lam_local)
+    costs, grad_values = derivatives.gradient(arguments, intervals, threads)
+    values, jac_values = derivatives.jacobian(arguments, intervals, threads)
+    (hess_values,) = derivatives.hessian((*arguments, lam_f, lam_local), intervals, threads)
     size = variables.size
     gradient = assembled(
         derivatives.gradient_pattern, grad_values, columns, np.zeros((1, intervals), int), (size, 1)

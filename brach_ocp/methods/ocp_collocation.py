@@ -26,8 +26,8 @@ from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation import CollocationScheme
 from brach_ocp.methods.interval_derivatives import (
     IntervalDerivatives,
+    IntervalFunction,
     interval_derivatives,
-    mapped,
     nlp_derivatives,
 )
 from brach_ocp.methods.layout import Layout
@@ -140,8 +140,8 @@ class OcpCollocation:
             ca.DM(np.full((1, n), 1.0 / n)),
         )
         ends = (nodes[:, :n], nodes[:, 1:])
-        defects, continuity, path = mapped(functions.constraints, n, THREADS)(*ends, *arguments)
-        costs = mapped(functions.cost, n, THREADS)(*arguments)
+        defects, continuity, path = functions.constraints((*ends, *arguments), n, THREADS)
+        (costs,) = functions.cost(arguments, n, THREADS)
         g = self.constraints = Layout()
         g.add_expression("collocation", ca.reshape(defects, nz, n * d))
         g.add_expression("continuity", continuity)
@@ -312,18 +312,18 @@ class IntervalFunctions:
 
     Attributes
     ----------
-    constraints : casadi.Function
+    constraints : IntervalFunction
         ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k, h_k) -> (defects, continuity, path)`` in scaled
         variables (module docstring).
-    cost : casadi.Function
+    cost : IntervalFunction
         ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
     derivatives : IntervalDerivatives
         Those of the constraints and of the cost with respect to ``(ζ_k, ζ_{k+1}, inner, U,
         Θ)``.
     """
 
-    constraints: ca.Function
-    cost: ca.Function
+    constraints: IntervalFunction
+    cost: IntervalFunction
     derivatives: IntervalDerivatives
 
 
@@ -371,8 +371,8 @@ def interval_functions(
     inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0, width]
     splits = [int(k) for k in np.cumsum((0, nz * degree, nz, len(path_constraints) * degree))]
     return IntervalFunctions(
-        constraints=ca.Function("interval", inputs, ca.vertsplit(outputs, splits)),
-        cost=ca.Function("interval_cost", inputs[2:], [cost]),
+        constraints=IntervalFunction.make("interval", inputs, ca.vertsplit(outputs, splits)),
+        cost=IntervalFunction.make("interval_cost", inputs[2:], [cost]),
         derivatives=interval_derivatives(inputs, outputs, cost),
     )
 
