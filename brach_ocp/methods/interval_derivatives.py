@@ -9,9 +9,10 @@ only on that interval's ``(ζ_k, ζ_{k+1}, inner, U, Θ)``. The constraint Jacob
 are the intervals' own, permuted; the Lagrangian Hessian's add up where intervals share a
 variable (the duration). Differentiating one interval in SX and mapping the result over the
 intervals (docs/aircraft.md §1) builds in time linear in ``N`` and spares CasADi the sparsity
-detection and colouring of the whole NLP's derivatives. (CasADi's own MX derivatives of the
-mapped interval seed it with one direction per column colour, about 30, which made the
-climb's constraint Jacobian 4.5 times as costly to evaluate.)
+detection and colouring of the whole NLP's derivatives: for the glide's SX NLP on 640
+intervals they took 1.3 s of the ``nlpsol`` creation, growing faster than ``N``. (CasADi's
+own MX derivatives of the mapped interval seed it with one direction per column colour,
+about 30, which made the climb's constraint Jacobian 4.5 times as costly to evaluate.)
 """
 
 from __future__ import annotations
@@ -65,10 +66,10 @@ class IntervalFunction:
         pieces = []
         if blocks:
             block = self._columns(arguments, 0, blocks * BLOCK)
-            pieces.append(_outputs(mapped(self.block, blocks, threads), block))
+            pieces.append(_outputs(_mapped(self.block, blocks, threads), block))
         if rest:
             remaining = self._columns(arguments, blocks * BLOCK, intervals)
-            pieces.append(_outputs(mapped(self.single, rest, threads), remaining))
+            pieces.append(_outputs(_mapped(self.single, rest, threads), remaining))
         return [ca.horzcat(*outputs) for outputs in zip(*pieces, strict=True)]
 
     def _columns(self, arguments: Sequence, first: int, last: int) -> list:
@@ -143,7 +144,7 @@ def interval_derivatives(inputs: list[ca.SX], outputs: ca.SX, cost: ca.SX) -> In
     )
 
 
-def mapped(function: ca.Function, intervals: int, threads: int = 1) -> ca.Function:
+def _mapped(function: ca.Function, intervals: int, threads: int = 1) -> ca.Function:
     """``function`` mapped over the intervals, serially or on ``threads`` threads."""
     if threads > 1:
         return function.map(intervals, "thread", threads)
@@ -179,36 +180,51 @@ def nlp_derivatives(
     dict
         The functions ``grad_f``, ``jac_g`` and ``hess_lag``.
     """
+    x, p = symbols
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", layouts[1].size)
+    f, gradient, g, jacobian, hessian = _assembled_derivatives(
+        derivatives, arguments, layouts, (lam_f, lam_g), threads
+    )
+    return {
+        "grad_f": ca.Function("nlp_grad_f", [x, p], [f, gradient], ["x", "p"], ["f", "grad_f_x"]),
+        "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jacobian], ["x", "p"], ["g", "jac_g_x"]),
+        "hess_lag": ca.Function(
+            "nlp_hess_l",
+            [x, p, lam_f, lam_g],
+            [hessian],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        ),
+    }
+
+
+def _assembled_derivatives(
+    derivatives: IntervalDerivatives,
+    arguments: tuple,
+    layouts: tuple[Layout, Layout],
+    multipliers: tuple[ca.MX, ca.MX],
+    threads: int,
+) -> tuple[ca.MX, ...]:
+    """The NLP's cost, its gradient, the constraints, their Jacobian and the upper triangle of
+    the Lagrangian's Hessian (``multipliers``: ``σ`` and ``λ``), from the intervals'."""
     variables, constraints = layouts
     columns, rows = interval_indices(variables, constraints)
     intervals, placed = rows.shape[1], rows.ravel(order="F")
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", constraints.size)
+    lam_f, lam_g = multipliers
     lam_local = ca.reshape(lam_g[placed.tolist()], rows.shape[0], intervals)
     costs, grad_values = derivatives.gradient(arguments, intervals, threads)
     values, jac_values = derivatives.jacobian(arguments, intervals, threads)
     (hess_values,) = derivatives.hessian((*arguments, lam_f, lam_local), intervals, threads)
-    size = variables.size
-    gradient = assembled(
-        derivatives.gradient_pattern, grad_values, columns, np.zeros((1, intervals), int), (size, 1)
+    size, first = variables.size, np.zeros((1, intervals), int)
+    return (
+        ca.sum2(costs),
+        assembled(derivatives.gradient_pattern, grad_values, columns, first, (size, 1)),
+        ca.vec(values)[np.argsort(placed).tolist()],
+        assembled(
+            derivatives.jacobian_pattern, jac_values, rows, columns, (constraints.size, size)
+        ),
+        assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size)),
     )
-    jacobian = assembled(
-        derivatives.jacobian_pattern, jac_values, rows, columns, (constraints.size, size)
-    )
-    hessian = assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size))
-    g = ca.vec(values)[np.argsort(placed).tolist()]
-    x, p = symbols
-    grad_f = ca.Function(
-        "nlp_grad_f", [x, p], [ca.sum2(costs), gradient], ["x", "p"], ["f", "grad_f_x"]
-    )
-    jac_g = ca.Function("nlp_jac_g", [x, p], [g, jacobian], ["x", "p"], ["g", "jac_g_x"])
-    hess_lag = ca.Function(
-        "nlp_hess_l",
-        [x, p, lam_f, lam_g],
-        [hessian],
-        ["x", "p", "lam_f", "lam_g"],
-        ["triu_hess_gamma_x_x"],
-    )
-    return {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
 
 
 def interval_indices(variables: Layout, constraints: Layout) -> tuple[np.ndarray, np.ndarray]:
