@@ -208,7 +208,7 @@ def _assembled_derivatives(
     """The NLP's cost, its gradient, the constraints, their Jacobian and the upper triangle of
     the Lagrangian's Hessian (``multipliers``: ``σ`` and ``λ``), from the intervals'."""
     variables, constraints = layouts
-    columns, rows = interval_indices(variables, constraints)
+    columns, rows = _interval_indices(variables, constraints)
     intervals, placed = rows.shape[1], rows.ravel(order="F")
     lam_f, lam_g = multipliers
     lam_local = ca.reshape(lam_g[placed.tolist()], rows.shape[0], intervals)
@@ -218,16 +218,16 @@ def _assembled_derivatives(
     size, first = variables.size, np.zeros((1, intervals), int)
     return (
         ca.sum2(costs),
-        assembled(derivatives.gradient_pattern, grad_values, columns, first, (size, 1)),
+        _assembled(derivatives.gradient_pattern, grad_values, columns, first, (size, 1)),
         ca.vec(values)[np.argsort(placed).tolist()],
-        assembled(
+        _assembled(
             derivatives.jacobian_pattern, jac_values, rows, columns, (constraints.size, size)
         ),
-        assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size)),
+        _assembled(derivatives.hessian_pattern, hess_values, columns, columns, (size, size)),
     )
 
 
-def interval_indices(variables: Layout, constraints: Layout) -> tuple[np.ndarray, np.ndarray]:
+def _interval_indices(variables: Layout, constraints: Layout) -> tuple[np.ndarray, np.ndarray]:
     """NLP variable indices of each interval's inputs ``(ζ_k, ζ_{k+1}, inner, U, Θ)`` and
     constraint indices of its outputs (the constraint blocks in order): column ``k`` for
     interval ``k``.
@@ -261,7 +261,7 @@ def _per_interval(block: np.ndarray, intervals: int) -> np.ndarray:
     return block.reshape(-1, intervals, order="F")
 
 
-def assembled(
+def _assembled(
     pattern: ca.Sparsity, values: ca.MX, rows: np.ndarray, columns: np.ndarray, shape: tuple
 ) -> ca.MX:
     """The sparse NLP matrix of ``shape`` whose entries are the sums of the intervals'
