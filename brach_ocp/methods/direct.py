@@ -56,9 +56,13 @@ class DirectTranscription:
 
     form: Form
 
-    def _finish(self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int) -> None:
+    def _finish(
+        self, cost: ca.SX, parameters: ca.SX, tol: float, max_iter: int, options: dict | None = None
+    ) -> None:
+        """Keep the NLP in its :class:`~brach_ocp.methods.ipopt.Solvers`, which add the given
+        nlpsol ``options`` (say, the NLP's own derivative functions)."""
         nlp = {"x": self.variables.vector, "p": parameters, "f": cost, "g": self.constraints.vector}
-        self._solvers = Solvers(self.form.name, nlp, tol, max_iter, owner=self)
+        self._solvers = Solvers(self.form.name, nlp, tol, max_iter, options, owner=self)
 
     def solve(
         self,
