@@ -21,7 +21,11 @@ from pathlib import Path
 import numpy as np
 
 import brach_ocp as bo
-from brach_ocp.methods.collocation import CollocationTranscription, Grid, collocation_transcription
+from brach_ocp.methods.collocation_nlp import (
+    CollocationTranscription,
+    Grid,
+    collocation_transcription,
+)
 from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
 from brach_ocp.studies import StudyConfig

@@ -6,7 +6,7 @@ import pytest
 
 import brach_ocp as bo
 from brach_ocp import cache
-from brach_ocp.methods.collocation import collocation_transcription
+from brach_ocp.methods.collocation_nlp import collocation_transcription
 
 MB = 2**20
 

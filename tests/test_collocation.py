@@ -14,7 +14,7 @@ from references import (
 )
 
 import brach_ocp as bo
-from brach_ocp.methods.collocation import Grid, collocation_transcription
+from brach_ocp.methods.collocation_nlp import Grid, collocation_transcription
 from brach_ocp.model.cycloid import solve_cycloid
 
 CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # the default grid, relative

@@ -1,6 +1,6 @@
 """Ipopt's derivatives of a collocation NLP, assembled from those of one interval.
 
-Both collocation transcriptions (the glide's, :mod:`~brach_ocp.methods.collocation`, and the
+Both collocation transcriptions (the glide's, :mod:`~brach_ocp.methods.collocation_nlp`, and the
 generic pipeline's, :mod:`~brach_ocp.methods.ocp_collocation`) stack their variables as the
 blocks ``nodes`` (states at the ``N + 1`` nodes), ``inner`` (states at the collocation points),
 ``controls`` and ``duration``, and their constraints block by block, each block a column (or

@@ -23,11 +23,8 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.collocation import CollocationScheme
+from brach_ocp.methods.collocation_interval import CollocationScheme, interval_functions
 from brach_ocp.methods.interval_derivatives import (
-    IntervalDerivatives,
-    IntervalFunction,
-    interval_derivatives,
     nlp_derivatives,
 )
 from brach_ocp.methods.ipopt import COLD, WARM, failed_nlp, matching_start, warm_or_cold
@@ -300,93 +297,6 @@ class OcpCollocation:
         scaled = -np.hstack([first, duals])
         costate = scaled * (scaling.time_scale / scaling.state_scale)[:, None]
         return {f"lambda_{name}": costate[k] for k, name in enumerate(problem.model.states)}
-
-
-@dataclass(frozen=True)
-class IntervalFunctions:
-    """The SX functions of one collocation interval of width ``h_k`` in ``τ``, for any mesh.
-
-    Attributes
-    ----------
-    constraints : IntervalFunction
-        ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k, h_k) -> (defects, continuity, path)`` in scaled
-        variables (module docstring).
-    cost : IntervalFunction
-        ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
-    derivatives : IntervalDerivatives
-        Those of the constraints and of the cost with respect to ``(ζ_k, ζ_{k+1}, inner, U,
-        Θ)``.
-    """
-
-    constraints: IntervalFunction
-    cost: IntervalFunction
-    derivatives: IntervalDerivatives
-
-
-@bounded_cache
-def interval_functions(
-    model: OptimalControlModel, path_constraints: tuple, degree: int
-) -> IntervalFunctions:
-    """The interval of ``model`` with ``path_constraints`` and Legendre ``degree``, built and
-    differentiated once for every mesh (the width is an input).
-
-    Common subexpressions are merged (``ca.cse``) before and after differentiating: the
-    model's expressions repeat some (a table evaluated twice), and merging them made the
-    climb's Hessian a third smaller (docs/aircraft.md §2).
-    """
-    scheme = CollocationScheme.make(degree, "legendre")
-    nz, nu = len(model.states), len(model.controls)
-    first, last = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
-    inner, controls = ca.SX.sym("zc", nz, degree), ca.SX.sym("u", nu, degree)
-    duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
-    width = ca.SX.sym("h")
-    scaling = Scaling.symbolic(model, p)
-    z = scaling.state_offset + scaling.state_scale * inner
-    u = scaling.control_offset + scaling.control_scale * controls
-    times = duration * scaling.time_scale * (tau0 + width * ca.DM(scheme.tau[1:]).T)
-    rates, _ = model.dynamics.map(degree)(times, z, u, p)
-    block = ca.horzcat(first, inner)
-    defects = width * duration * scaling.time_scale * rates / scaling.state_scale - ca.mtimes(
-        block, scheme.derivative[:, 1:]
-    )
-    continuity = last - ca.mtimes(block, scheme.end)
-    path = _path_values(model, path_constraints, times, z, u, p)
-    outputs = ca.cse(ca.vertcat(ca.vec(defects), continuity, ca.vec(path)))
-    running = ca.vertcat(
-        *(
-            model.cost(
-                times[j],
-                model.states.split(z[:, j]),
-                model.controls.split(u[:, j]),
-                model.parameters.split(p),
-            )
-            for j in range(degree)
-        )
-    )
-    cost = ca.cse(width * duration * ca.dot(running, ca.DM(scheme.weights)))
-    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0, width]
-    splits = [int(k) for k in np.cumsum((0, nz * degree, nz, len(path_constraints) * degree))]
-    return IntervalFunctions(
-        constraints=IntervalFunction.make("interval", inputs, ca.vertsplit(outputs, splits)),
-        cost=IntervalFunction.make("interval_cost", inputs[2:], [cost]),
-        derivatives=interval_derivatives(inputs, outputs, cost),
-    )
-
-
-def _path_values(model, path_constraints, times, z, u, p) -> ca.SX:
-    """Path constraints at every collocation point, one row per constraint."""
-    if not path_constraints:
-        return ca.SX(0, times.shape[1])
-    s, zs, us, ps = (
-        ca.SX.sym("s"),
-        model.states.symbol("z"),
-        model.controls.symbol("u"),
-        model.parameters.symbol("p"),
-    )
-    args = (s, model.states.split(zs), model.controls.split(us), model.parameters.split(ps))
-    values = ca.vertcat(*(c.expression(*args) for c in path_constraints))
-    function = ca.Function("path", [s, zs, us, ps], [values])
-    return function.map(times.shape[1])(times, z, u, p)
 
 
 @bounded_cache

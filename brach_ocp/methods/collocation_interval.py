@@ -1,0 +1,192 @@
+"""One collocation interval, built once and differentiated once for every mesh (its width is an
+input): the scheme of the collocation polynomial, and the interval's SX functions for the
+glide's forms (:mod:`~brach_ocp.methods.collocation`) and for any model
+(:mod:`~brach_ocp.methods.ocp_collocation`), with their derivatives
+(:mod:`~brach_ocp.methods.interval_derivatives`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from brach_ocp.cache import bounded_cache
+from brach_ocp.methods.interval_derivatives import (
+    IntervalDerivatives,
+    IntervalFunction,
+    interval_derivatives,
+)
+from brach_ocp.methods.ocp_common import Scaling
+from brach_ocp.model.forms import FORMS
+from brach_ocp.model.ocp import OptimalControlModel
+
+
+@dataclass(frozen=True)
+class CollocationScheme:
+    """Coefficients of the collocation polynomial on ``[0, 1]`` (``τ_0 = 0`` plus ``d`` roots)."""
+
+    tau: np.ndarray  # d + 1 nodes, tau[0] = 0
+    derivative: np.ndarray  # C[j, r] = ℓ_j'(τ_r)
+    end: np.ndarray  # D[j] = ℓ_j(1)
+    weights: np.ndarray  # B[j] = ∫ ℓ_j over the d roots (quadrature weights)
+    integration: np.ndarray  # A[r, j] = ∫_0^{τ_r} of the basis on the roots
+
+    @classmethod
+    def make(cls, degree: int, points: str) -> CollocationScheme:
+        """Build the scheme of ``degree`` on ``points`` ('legendre' or 'radau')."""
+        roots = np.array(ca.collocation_points(degree, points))
+        tau = np.concatenate([[0.0], roots])
+        derivative = np.zeros((degree + 1, degree + 1))
+        end = np.zeros(degree + 1)
+        for j in range(degree + 1):
+            basis = np.poly1d([1.0])
+            for r in range(degree + 1):
+                if r != j:
+                    basis *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+            end[j] = basis(1.0)
+            derivative[j] = np.polyder(basis)(tau)
+        integration = np.zeros((degree + 1, degree))
+        for j in range(degree):
+            basis = np.poly1d([1.0])
+            for r in range(degree):
+                if r != j:
+                    basis *= np.poly1d([1.0, -roots[r]]) / (roots[j] - roots[r])
+            antiderivative = np.polyint(basis)
+            integration[:, j] = antiderivative(np.concatenate([tau, [1.0]])[1:]) - antiderivative(0)
+        return cls(tau, derivative, end, integration[-1], integration[:-1])
+
+
+@dataclass(frozen=True)
+class GlideInterval:
+    """The SX functions of one collocation interval of width ``h_k`` (in ``x`` or ``τ``).
+
+    Attributes
+    ----------
+    constraints : IntervalFunction
+        ``(X_k, X_{k+1}, inner, U, T, p, h_k) -> (defects, continuity)``: the dynamics at the
+        collocation points, ``f - Σ_j C_j X_j / h_k``, and ``X_{k+1} - Σ_j D_j X_j``.
+    cost : IntervalFunction
+        ``(inner, U, T, p, h_k) -> h_k Σ_r B_r L_r``, the quadrature of the running cost.
+    derivatives : IntervalDerivatives
+        Those of the constraints and of the cost with respect to ``(X_k, X_{k+1}, inner, U,
+        T)``.
+    """
+
+    constraints: IntervalFunction
+    cost: IntervalFunction
+    derivatives: IntervalDerivatives
+
+
+@bounded_cache
+def glide_interval(
+    form_name: str, model: OptimalControlModel, degree: int, points: str
+) -> GlideInterval:
+    """The interval of the form ``form_name`` of ``model``, built and differentiated once for
+    every mesh and number of intervals (the width is an input)."""
+    form = FORMS[form_name](model)
+    scheme = CollocationScheme.make(degree, points)
+    nz = form.n_states
+    first, last = ca.SX.sym("X0", nz), ca.SX.sym("X1", nz)
+    inner, controls = ca.SX.sym("Xc", nz, degree), ca.SX.sym("U", 1, degree)
+    duration, p, width = ca.SX.sym("T"), form.model.parameters.symbol("p"), ca.SX.sym("h")
+    rates, running = form.dynamics().map(degree)(inner, controls, duration, p)
+    block = ca.horzcat(first, inner)
+    defects = rates - ca.mtimes(block, scheme.derivative[:, 1:]) / width
+    continuity = last - ca.mtimes(block, scheme.end)
+    cost = ca.mtimes(scheme.weights[None, :], running.T) * width
+    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, width]
+    outputs = ca.vertcat(ca.vec(defects), continuity)
+    return GlideInterval(
+        constraints=IntervalFunction.make("glide_interval", inputs, [ca.vec(defects), continuity]),
+        cost=IntervalFunction.make("glide_interval_cost", inputs[2:], [cost]),
+        derivatives=interval_derivatives(inputs, outputs, cost),
+    )
+
+
+@dataclass(frozen=True)
+class IntervalFunctions:
+    """The SX functions of one collocation interval of width ``h_k`` in ``τ``, for any mesh.
+
+    Attributes
+    ----------
+    constraints : IntervalFunction
+        ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k, h_k) -> (defects, continuity, path)`` in scaled
+        variables (module docstring).
+    cost : IntervalFunction
+        ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
+    derivatives : IntervalDerivatives
+        Those of the constraints and of the cost with respect to ``(ζ_k, ζ_{k+1}, inner, U,
+        Θ)``.
+    """
+
+    constraints: IntervalFunction
+    cost: IntervalFunction
+    derivatives: IntervalDerivatives
+
+
+@bounded_cache
+def interval_functions(
+    model: OptimalControlModel, path_constraints: tuple, degree: int
+) -> IntervalFunctions:
+    """The interval of ``model`` with ``path_constraints`` and Legendre ``degree``, built and
+    differentiated once for every mesh (the width is an input).
+
+    Common subexpressions are merged (``ca.cse``) before and after differentiating: the
+    model's expressions repeat some (a table evaluated twice), and merging them made the
+    climb's Hessian a third smaller (docs/aircraft.md §2).
+    """
+    scheme = CollocationScheme.make(degree, "legendre")
+    nz, nu = len(model.states), len(model.controls)
+    first, last = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
+    inner, controls = ca.SX.sym("zc", nz, degree), ca.SX.sym("u", nu, degree)
+    duration, p, tau0 = ca.SX.sym("T"), model.parameters.symbol("p"), ca.SX.sym("tau0")
+    width = ca.SX.sym("h")
+    scaling = Scaling.symbolic(model, p)
+    z = scaling.state_offset + scaling.state_scale * inner
+    u = scaling.control_offset + scaling.control_scale * controls
+    times = duration * scaling.time_scale * (tau0 + width * ca.DM(scheme.tau[1:]).T)
+    rates, _ = model.dynamics.map(degree)(times, z, u, p)
+    block = ca.horzcat(first, inner)
+    defects = width * duration * scaling.time_scale * rates / scaling.state_scale - ca.mtimes(
+        block, scheme.derivative[:, 1:]
+    )
+    continuity = last - ca.mtimes(block, scheme.end)
+    path = _path_values(model, path_constraints, times, z, u, p)
+    outputs = ca.cse(ca.vertcat(ca.vec(defects), continuity, ca.vec(path)))
+    running = ca.vertcat(
+        *(
+            model.cost(
+                times[j],
+                model.states.split(z[:, j]),
+                model.controls.split(u[:, j]),
+                model.parameters.split(p),
+            )
+            for j in range(degree)
+        )
+    )
+    cost = ca.cse(width * duration * ca.dot(running, ca.DM(scheme.weights)))
+    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, tau0, width]
+    splits = [int(k) for k in np.cumsum((0, nz * degree, nz, len(path_constraints) * degree))]
+    return IntervalFunctions(
+        constraints=IntervalFunction.make("interval", inputs, ca.vertsplit(outputs, splits)),
+        cost=IntervalFunction.make("interval_cost", inputs[2:], [cost]),
+        derivatives=interval_derivatives(inputs, outputs, cost),
+    )
+
+
+def _path_values(model, path_constraints, times, z, u, p) -> ca.SX:
+    """Path constraints at every collocation point, one row per constraint."""
+    if not path_constraints:
+        return ca.SX(0, times.shape[1])
+    s, zs, us, ps = (
+        ca.SX.sym("s"),
+        model.states.symbol("z"),
+        model.controls.symbol("u"),
+        model.parameters.symbol("p"),
+    )
+    args = (s, model.states.split(zs), model.controls.split(us), model.parameters.split(ps))
+    values = ca.vertcat(*(c.expression(*args) for c in path_constraints))
+    function = ca.Function("path", [s, zs, us, ps], [values])
+    return function.map(times.shape[1])(times, z, u, p)
