@@ -276,6 +276,31 @@ def test_a_killed_run_resumes_to_the_uninterrupted_summary(tmp_path):
     assert raw_summary(killed) == raw_summary(whole)
 
 
+def test_a_resume_solves_again_from_the_last_stored_warm_start(tmp_path):
+    """Warm starts are stored every tenth case and for the last case written: without the
+    last one (a ``kill -9``), the cases after the tenth are solved again, not written again."""
+    from brach_ocp.studies.sweep import WARM_EVERY
+
+    config = write_config(
+        tmp_path / "sweep.yaml",
+        figures=[],
+        compare=[],
+        methods={"collocation": {}},
+        sweeps=[{"drag": "linear", "c": {"linspace": [0.0, 0.03], "count": 40}}],
+    )
+    out, whole = tmp_path / "stopped", tmp_path / "whole"
+    assert run("run", config, "--out", out, "--workers", 1, "--max-cases", 15, "--quiet") == 0
+    warm = sorted(p.stem for p in (out / "cases").glob("*.warm"))
+    assert warm == [f"linear-{WARM_EVERY - 1:04d}-collocation", "linear-0014-collocation"]
+    (out / "cases" / "linear-0014-collocation.warm").unlink()
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")}
+    assert run("run", config, "--out", out, "--resume", "--workers", 1, "--quiet") == 0
+    assert {p: (out / "cases" / p).stat().st_mtime_ns for p in before} == before
+    assert list((out / "cases").glob("*.warm")) == []
+    assert run("run", config, "--out", whole, "--workers", 1, "--quiet") == 0
+    assert raw_summary(out) == raw_summary(whole)
+
+
 # -- user errors ---------------------------------------------------------------------------
 def expected_message(path: Path) -> str:
     return path.read_text().splitlines()[0].removeprefix("# expect: ")

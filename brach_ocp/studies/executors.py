@@ -39,8 +39,8 @@ def run_serial(tasks: Sequence[Task], emit: Emit) -> None:
             return False
         return True
 
-    for cases, warm in tasks:
-        run_block(cases, warm, forward)
+    for task in tasks:
+        run_block(task, forward)
         if stopped:
             return
 
@@ -55,7 +55,7 @@ def run_pool(
     their current case; the cases still arriving are emitted too. An interrupt terminates
     the workers at once.
     """
-    jobs = [(run_block, (cases, warm)) for cases, warm in tasks]
+    jobs = [(run_block, (task,)) for task in tasks]
     count = workers if figures is not None else min(workers, len(jobs))
     with WorkerPool(count, jobs, sealed=figures is None) as pool:
 
@@ -107,17 +107,22 @@ def dask_client(address: str, workers: int) -> tuple[Any, Any]:
 
 
 def run_dask(client: Any, tasks: Sequence[Task], emit: Emit) -> None:
-    """One Dask task per case, each depending on the previous case of its block."""
+    """One Dask task per case, each depending on the previous case of its block.
+
+    The known cases of a task are solved for their warm start only: they are not emitted.
+    """
     from distributed import as_completed
 
-    futures = []
-    for cases, warm in tasks:
-        previous: Any = warm
-        for case in cases:
+    futures, emitted = [], []
+    for task in tasks:
+        previous: Any = task.warm
+        for k, case in enumerate(task.cases):
             previous = client.submit(solve_case, case, previous, pure=False)
             futures.append(previous)
+            if k >= task.known:
+                emitted.append(previous)
     try:
-        for future in as_completed(futures):
+        for future in as_completed(emitted):
             if not emit(future.result()):
                 return
     finally:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.config import StudyConfig
@@ -49,8 +49,18 @@ class Case:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-#: A block to run: its cases and the warm start of the first one (a packed solution or None).
-Task = tuple[list[Case], bytes | None]
+class Task(NamedTuple):
+    """A block to run: its cases, the warm start of the first one, and how many are known.
+
+    ``warm`` is a packed solution (:func:`~brach_ocp.studies.solving.pack_warm`) or None for
+    a cold start. The first ``known`` cases were finished by an earlier run: they are solved
+    again only for the warm start they pass on (the same, the solves being deterministic),
+    and neither emitted nor written.
+    """
+
+    cases: list[Case]
+    warm: bytes | None
+    known: int = 0
 
 
 def case_id(law: str, index: int, method: str, count: int) -> str:
@@ -83,18 +93,31 @@ def plan(config: StudyConfig) -> list[list[Case]]:
 def pending_tasks(
     blocks: list[list[Case]], finished: set[str], folder: ResultsFolder
 ) -> list[Task]:
-    """The blocks still to run, each from its first unfinished case.
+    """The blocks still to run, each from the last stored warm start before its first
+    unfinished case.
 
-    A block resumes from the warm start stored with the case before; if that is missing the
-    whole block is redone from its cold start, so the warm-start history stays the same.
+    Only some warm starts are stored (:class:`~brach_ocp.studies.sweep.WarmStarts`): the
+    finished cases between the stored one and the first unfinished case are solved again,
+    known, to pass the warm start on. With none stored, the block starts cold, so the
+    warm-start history stays the same.
     """
     tasks = []
     for block in blocks:
         first = next((k for k, case in enumerate(block) if case.id not in finished), None)
-        if first is None:
-            continue
-        warm = folder.warm(block[first - 1].id) if first > 0 else None
-        if first > 0 and warm is None:
-            first = 0
-        tasks.append((block[first:], warm))
+        if first is not None:
+            start, warm = _resume_point(block, first, folder)
+            tasks.append(Task(block[start:], warm, first - start))
     return tasks
+
+
+def _resume_point(block: list[Case], first: int, folder: ResultsFolder) -> tuple[int, bytes | None]:
+    """The index a block resumes from (solving ``block[first]`` next) and its warm start.
+
+    That is the case after the last one before ``first`` with a stored warm start, or the
+    block's first case, cold.
+    """
+    for k in range(first - 1, -1, -1):
+        warm = folder.warm(block[k].id)
+        if warm is not None:
+            return k + 1, warm
+    return 0, None

@@ -7,7 +7,9 @@ Layout::
     <folder>/config.resolved.yaml   the config with ranges expanded and every option filled in
     <folder>/versions.json          brach_ocp, casadi, Ipopt, Python, numpy
     <folder>/cases/<case>.json      one summary row per finished case (the completion mark)
-    <folder>/cases/<case>.warm      the warm start the next case of its chain needs (pickle)
+    <folder>/cases/<case>.warm      the warm start the next case of its chain needs (pickle),
+                                    for some finished cases only (to resume from), removed
+                                    when every case is finished
     <folder>/trajectories/<case>.csv  x, y, slope, v, t[, lam]: numpy, pandas, spreadsheets
     <folder>/summary.csv            every row plus the agreement metrics, assembled at the end
     <folder>/figures/*.png, *.pdf   and <folder>/report.md
@@ -16,7 +18,8 @@ Layout::
 
 Every file is written to a temporary name and renamed into place (``os.replace``), so a run
 that is killed leaves complete files or none. A case counts as finished when its ``.json``
-exists; that file is written last, with the hash of the case definition it was solved for.
+exists; that file is written after its trajectory, with the hash of the case definition it was
+solved for. A warm start is stored after its case's ``.json``.
 """
 
 from __future__ import annotations
@@ -63,6 +66,10 @@ _FILES = (
     "report.md",
     "figures.json",
 )
+#: libyaml's safe loader and dumper where installed (the same documents, several times faster:
+#: https://pyyaml.org/wiki/PyYAMLDocumentation, "Installation").
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 _FOLDERS = ("cases", "trajectories", "figures")
 #: The lock file of a results folder.
 LOCK_NAME = ".lock"
@@ -218,7 +225,7 @@ class ResultsFolder:
         atomic_write(
             self.run_json, json.dumps({"config_hash": digest, "config_file": source}, indent=2)
         )
-        atomic_write(self.config_yaml, yaml.safe_dump(resolved, sort_keys=False))
+        atomic_write(self.config_yaml, yaml.dump(resolved, Dumper=_YAML_DUMPER, sort_keys=False))
         atomic_write(self.versions_json, json.dumps(versions(), indent=2) + "\n")
 
     def clear(self) -> None:
@@ -236,15 +243,11 @@ class ResultsFolder:
             return None
 
     # -- cases -----------------------------------------------------------------------------
-    def write_case(
-        self, case: str, row: dict[str, Any], trajectory: str, warm: bytes | None, digest: str
-    ) -> None:
-        """Write one finished case: warm start, trajectory, then the row (the completion mark).
+    def write_case(self, case: str, row: dict[str, Any], trajectory: str, digest: str) -> None:
+        """Write one finished case: its trajectory, then its row (the completion mark).
 
         ``digest`` is the hash of the case definition, stored with the row for ``--resume``.
         """
-        if warm is not None:
-            atomic_write(self.cases / f"{case}.warm", warm)
         if trajectory:
             atomic_write(self.trajectories / f"{case}.csv", trajectory)
         atomic_write(self.cases / f"{case}.json", json.dumps({**row, CASE_HASH: digest}))
@@ -274,6 +277,10 @@ class ResultsFolder:
     def finished(self) -> set[str]:
         """Ids of the finished cases."""
         return {p.stem for p in self.cases.glob("*.json")} if self.cases.is_dir() else set()
+
+    def write_warm(self, case: str, warm: bytes) -> None:
+        """Store the warm start the case after the finished ``case`` starts from."""
+        atomic_write(self.cases / f"{case}.warm", warm)
 
     def warm(self, case: str) -> bytes | None:
         """The stored warm start written with ``case``, if any."""
@@ -354,7 +361,7 @@ class ResultsFolder:
             If it is missing or unreadable.
         """
         try:
-            return yaml.safe_load(self.config_yaml.read_text(encoding="utf-8"))
+            return yaml.load(self.config_yaml.read_text(encoding="utf-8"), Loader=_YAML_LOADER)
         except (OSError, yaml.YAMLError) as error:
             raise StudyError(
                 f"{self.config_yaml}: cannot read the resolved config: {error}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import pickle
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +15,7 @@ from brach_ocp.api import solve
 from brach_ocp.model.glide import GLIDE_PARAMETERS
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
-from brach_ocp.studies.plan import Case
+from brach_ocp.studies.plan import Case, Task
 from brach_ocp.studies.results import trajectory_csv
 from brach_ocp.studies.signals import raise_if_interrupted
 
@@ -31,8 +31,9 @@ class Outcome:
     """A finished case as it travels back: its row, its trajectory and the next warm start.
 
     ``warm`` is what the next case of the block starts from: this case's solution if it
-    succeeded, otherwise the warm start this case itself received. ``digest`` is the case's
-    definition hash (:attr:`Case.digest`), stored with its row.
+    succeeded, otherwise the warm start this case itself received (stored for some cases
+    only, to resume from). ``digest`` is the case's definition hash (:attr:`Case.digest`),
+    stored with its row.
     """
 
     case: str
@@ -146,10 +147,14 @@ def _plain(value: Any) -> Any:
     return value if value is None or isinstance(value, str) else str(value)
 
 
-def run_block(cases: Sequence[Case], warm: bytes | None, emit: Emit) -> None:
-    """Solve a block serially, each case from the previous outcome's warm start."""
-    for case in cases:
+def run_block(task: Task, emit: Emit) -> None:
+    """Solve a block serially, each case from the previous outcome's warm start.
+
+    The task's known cases only pass their warm start on: they are not emitted.
+    """
+    warm = task.warm
+    for k, case in enumerate(task.cases):
         outcome = solve_case(case, warm)
         warm = outcome.warm
-        if not emit(outcome):
+        if k >= task.known and not emit(outcome):
             return

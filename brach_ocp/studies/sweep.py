@@ -34,6 +34,9 @@ from brach_ocp.studies.solving import Outcome
 
 __all__ = ["RunReport", "WorkerError", "run_study"]
 
+#: Every this many cases of a block, the warm start passed on is stored (:class:`WarmStarts`).
+WARM_EVERY = 10
+
 
 @dataclass
 class RunReport:
@@ -89,6 +92,50 @@ class RunReport:
                 f"{self.folder}/cases/: continue with --resume."
             )
         return text
+
+
+class WarmStarts:
+    """The warm starts a run stores, so that a resumed block solves few cases twice.
+
+    One file per case would cost a write per case; instead the warm start is stored for
+    every :data:`WARM_EVERY`-th case of a block and, when the solving ends (done, stopped,
+    interrupted or failed), for the last case written of each block left unfinished. A resume
+    after ``kill -9`` solves again at most ``WARM_EVERY - 1`` finished cases per block
+    (:func:`~brach_ocp.studies.plan.pending_tasks`) and writes none of them.
+
+    Parameters
+    ----------
+    folder : ResultsFolder
+        Where they are stored.
+    blocks : list of list of Case
+        Every block of the study.
+    """
+
+    def __init__(self, folder: ResultsFolder, blocks: list[list[Case]]) -> None:
+        self.folder = folder
+        self.places = {
+            case.id: (b, k, len(block))
+            for b, block in enumerate(blocks)
+            for k, case in enumerate(block)
+        }
+        self.latest: dict[int, Outcome] = {}  # by block: its last case written, warm not stored
+
+    def written(self, outcome: Outcome) -> None:
+        """Note that ``outcome`` is written; store its warm start if its place asks for it."""
+        block, k, size = self.places[outcome.case]
+        self.latest.pop(block, None)
+        if outcome.warm is None or k == size - 1:  # no warm start yet, or nothing follows
+            return
+        if (k + 1) % WARM_EVERY == 0:
+            self.folder.write_warm(outcome.case, outcome.warm)
+        else:
+            self.latest[block] = outcome
+
+    def close(self) -> None:
+        """Store the warm start of the last case written in each block left unfinished."""
+        for outcome in self.latest.values():
+            self.folder.write_warm(outcome.case, outcome.warm)
+        self.latest.clear()
 
 
 def run_study(
@@ -223,16 +270,17 @@ def _execute(
     On a process pool its workers draw ``figures`` as their cases finish.
     """
     all_cases = [case for block in blocks for case in block]
-    redo = {case.id for cases, _ in tasks for case in cases}
+    redo = {case.id for task in tasks for case in task.cases[task.known :]}
     skipped = sum(case.id not in redo for case in all_cases)
     bar = Progress(len(all_cases), skipped, progress)
     solved, solved_at = 0, 0.0
 
+    warm_starts = WarmStarts(folder, blocks)
+
     def emit(outcome: Outcome) -> bool:
         nonlocal solved, solved_at
-        folder.write_case(
-            outcome.case, outcome.row, outcome.trajectory, outcome.warm, outcome.digest
-        )
+        folder.write_case(outcome.case, outcome.row, outcome.trajectory, outcome.digest)
+        warm_starts.written(outcome)
         solved, solved_at = solved + 1, time.perf_counter()
         bar.update()
         return max_cases is None or solved < max_cases
@@ -242,6 +290,8 @@ def _execute(
     except BaseException:
         bar.close(last_line=False)
         raise
+    finally:
+        warm_starts.close()
     bar.close()
     solved_at = solved_at or time.perf_counter()
     rows = folder.case_rows(case.id for case in all_cases)
