@@ -19,7 +19,7 @@ from typing import Any
 
 from brach_ocp.studies.assembly import Figures, draw_job
 from brach_ocp.studies.plan import Task
-from brach_ocp.studies.pool import WorkerPool
+from brach_ocp.studies.pool import WorkerPool, prestart
 from brach_ocp.studies.results import StudyError
 from brach_ocp.studies.solving import Emit, Outcome, run_block, solve_case
 
@@ -133,7 +133,8 @@ class Executor:
     """Where the blocks run: here, on a local process pool, or on Dask.
 
     Dask connects when the executor is made, so that an unreachable scheduler is reported
-    before anything is written.
+    before anything is written; for a pool, the forkserver starts then, to import the package
+    while the results folder is prepared.
     """
 
     def __init__(self, workers: int, dask: str | None = None) -> None:
@@ -141,6 +142,8 @@ class Executor:
         self.client = self.cluster = None
         if dask is not None:
             self.client, self.cluster = dask_client(dask, workers)
+        elif workers > 1:
+            prestart()
         self.mode = f"Dask {dask}" if dask else "serial"
 
     def run(self, tasks: Sequence[Task], emit: Emit, figures: Figures | None = None) -> None:

@@ -1,11 +1,12 @@
 """Worker processes that stream results back, ignore Ctrl-C and die with their parent.
 
 Each job is ``function(*args, send)``: the function calls ``send(item)`` for every result,
-and ``send`` returns False once the parent asked to stop. The workers ignore SIGINT (a
-terminal sends Ctrl-C to the whole process group): the parent terminates them instead. Each
-worker watches a pipe whose only writing end the parent holds; when the parent dies, even by
-``kill -9``, the pipe reaches end of file and the worker exits at once, so no orphan goes on
-solving (and nothing it solves after that is ever written: only the parent writes).
+and ``send`` returns False once the parent asked to stop; items travel back in small
+batches. The workers ignore SIGINT (a terminal sends Ctrl-C to the whole process group): the
+parent terminates them instead. Each worker watches a pipe whose only writing end the parent
+holds; when the parent dies, even by ``kill -9``, the pipe reaches end of file and the worker
+exits at once, so no orphan goes on solving (and nothing it solves after that is ever
+written: only the parent writes).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import multiprocessing
 import os
 import queue
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -26,6 +28,8 @@ POLL_SECONDS = 0.2
 GRACE_SECONDS = 2.0
 #: Exit code of a worker whose parent died.
 ORPHANED = 3
+#: Most items a worker sends in one message, and the seconds an item may wait for others.
+BATCH_ITEMS, BATCH_SECONDS = 25, 0.05
 
 #: A job: a function called as ``function(*args, send)``, and its arguments.
 Job = tuple[Callable[..., None], tuple[Any, ...]]
@@ -44,6 +48,18 @@ def pool_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")
 
 
+def prestart() -> None:
+    """Start the forkserver now, if pools use one: it imports the package meanwhile.
+
+    The first pool would otherwise wait for those imports. Starting it again is a no-op
+    (``multiprocessing.forkserver.ensure_running``, which the first pool calls anyway).
+    """
+    if pool_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def _watch_parent(lifeline: Any) -> None:
     """Exit this process as soon as the parent's end of ``lifeline`` closes."""
 
@@ -56,27 +72,61 @@ def _watch_parent(lifeline: Any) -> None:
 
 
 class _Sender:
-    """The ``send`` of one job in a worker."""
+    """The ``send`` of a worker's jobs: items go back in batches, not one message each.
 
-    def __init__(self, results: Any, stop: Any, index: int) -> None:
-        self.results, self.stop, self.index = results, stop, index
+    A message costs the parent a wake-up and a read, as much as writing a case; so items wait
+    to be sent together, at most :data:`BATCH_SECONDS` (a thread sends them then) and
+    :data:`BATCH_ITEMS` at a time. :meth:`done` sends the rest and the end of the job, in
+    that order.
+    """
+
+    def __init__(self, results: Any, stop: Any) -> None:
+        self.results, self.stop = results, stop
+        self.index, self.pending = 0, []
+        self.lock, self.due = threading.Lock(), threading.Event()
+        threading.Thread(target=self._sender, name="batches", daemon=True).start()
 
     def __call__(self, item: Any) -> bool:
-        self.results.put(("item", self.index, item))
+        with self.lock:
+            self.pending.append(item)
+            if len(self.pending) >= BATCH_ITEMS:
+                self._flush()
+            else:
+                self.due.set()
         return not self.stop.is_set()
+
+    def done(self) -> None:
+        """Send the items left and the end of the current job."""
+        with self.lock:
+            self._flush()
+            self.results.put(("done", self.index, None))
+
+    def _flush(self) -> None:
+        if self.pending:
+            self.results.put(("items", self.index, self.pending))
+            self.pending = []
+
+    def _sender(self) -> None:
+        while True:
+            self.due.wait()
+            time.sleep(BATCH_SECONDS)
+            with self.lock:
+                self.due.clear()
+                self._flush()
 
 
 def _worker(jobs: Any, results: Any, stop: Any, lifeline: Any) -> None:
     """Worker process: run jobs until the ``None`` mark or a stop request."""
     ignore_in_worker()
     _watch_parent(lifeline)
+    send = _Sender(results, stop)
     while not stop.is_set():
         job = jobs.get()
         if job is None:
             return
-        index, function, args = job
-        function(*args, _Sender(results, stop, index))
-        results.put(("done", index, None))
+        send.index, function, args = job
+        function(*args, send)
+        send.done()
 
 
 class WorkerPool:
@@ -147,7 +197,7 @@ class WorkerPool:
         draining = False
         while self.open:
             try:
-                kind, index, item = self.results.get(timeout=POLL_SECONDS)
+                kind, index, batch = self.results.get(timeout=POLL_SECONDS)
             except queue.Empty:
                 if draining:
                     return
@@ -156,7 +206,7 @@ class WorkerPool:
             if kind == "done":
                 self.open.discard(index)
             else:
-                yield item
+                yield from batch
 
     def _all_exited(self) -> bool:
         """True when every worker has exited normally (after a stop request)."""
