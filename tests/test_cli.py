@@ -276,10 +276,11 @@ def test_a_killed_run_resumes_to_the_uninterrupted_summary(tmp_path):
     assert raw_summary(killed) == raw_summary(whole)
 
 
-def test_a_resume_solves_again_from_the_last_stored_warm_start(tmp_path):
-    """Warm starts are stored every tenth case and for the last case written: without the
-    last one (a ``kill -9``), the cases after the tenth are solved again, not written again."""
-    from brach_ocp.studies.sweep import WARM_EVERY
+def test_a_resume_solves_again_from_the_last_stored_warm_start(tmp_path, capsys):
+    """Warm starts are stored every tenth case of a block: a resume solves the finished cases
+    after the last one stored again, for the warm start they pass on, and writes none of them.
+    """
+    from brach_ocp.studies.plan import WARM_EVERY
 
     config = write_config(
         tmp_path / "sweep.yaml",
@@ -290,15 +291,27 @@ def test_a_resume_solves_again_from_the_last_stored_warm_start(tmp_path):
     )
     out, whole = tmp_path / "stopped", tmp_path / "whole"
     assert run("run", config, "--out", out, "--workers", 1, "--max-cases", 15, "--quiet") == 0
-    warm = sorted(p.stem for p in (out / "cases").glob("*.warm"))
-    assert warm == [f"linear-{WARM_EVERY - 1:04d}-collocation", "linear-0014-collocation"]
-    (out / "cases" / "linear-0014-collocation.warm").unlink()
+    warm = [p.stem for p in (out / "cases").glob("*.warm")]
+    assert warm == [f"linear-{WARM_EVERY - 1:04d}-collocation"]
     before = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")}
-    assert run("run", config, "--out", out, "--resume", "--workers", 1, "--quiet") == 0
+    assert len(before) == 15
+    assert run("run", config, "--out", out, "--resume", "--workers", 1) == 0
+    assert "25 cases solved" in capsys.readouterr().out
     assert {p: (out / "cases" / p).stat().st_mtime_ns for p in before} == before
     assert list((out / "cases").glob("*.warm")) == []
     assert run("run", config, "--out", whole, "--workers", 1, "--quiet") == 0
     assert raw_summary(out) == raw_summary(whole)
+
+
+@pytest.mark.parametrize("method", ["collocation", "multiple_shooting", "indirect", "spline"])
+def test_a_packed_warm_start_keeps_every_extra(method):
+    """Within a block the warm start passes on as the solution itself, packed only where
+    stored: both must hold the same, so nothing may be left out in packing."""
+    from brach_ocp.studies.solving import pack_warm, unpack_warm
+
+    solution = bo.solve(bo.Problem.paper(drag="linear", c=0.01), method)
+    assert solution.success
+    assert set(unpack_warm(pack_warm(solution)).extras) == set(solution.extras)
 
 
 # -- user errors ---------------------------------------------------------------------------

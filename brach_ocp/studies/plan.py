@@ -49,18 +49,34 @@ class Case:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
+#: The warm start passed on after every this many cases of a block is stored, to resume from.
+WARM_EVERY = 10
+
+
 class Task(NamedTuple):
-    """A block to run: its cases, the warm start of the first one, and how many are known.
+    """A block to run from one of its cases: the cases, the warm start of the first one, how
+    many are known, and where the first one is in its block.
 
     ``warm`` is a packed solution (:func:`~brach_ocp.studies.solving.pack_warm`) or None for
     a cold start. The first ``known`` cases were finished by an earlier run: they are solved
     again only for the warm start they pass on (the same, the solves being deterministic),
-    and neither emitted nor written.
+    and neither emitted nor written. ``position`` is the index of ``cases[0]`` in its block.
     """
 
     cases: list[Case]
     warm: bytes | None
     known: int = 0
+    position: int = 0
+
+
+def stores_warm(position: int, size: int) -> bool:
+    """Whether the warm start passed on after the case at ``position`` of a block of ``size``
+    cases is stored: after every :data:`WARM_EVERY`-th case, except the last (none follows).
+
+    Storing every one would cost a file per case; a resume solves again, without writing
+    them, the finished cases after the last one stored (:func:`pending_tasks`).
+    """
+    return (position + 1) % WARM_EVERY == 0 and position + 1 < size
 
 
 def case_id(law: str, index: int, method: str, count: int) -> str:
@@ -96,17 +112,16 @@ def pending_tasks(
     """The blocks still to run, each from the last stored warm start before its first
     unfinished case.
 
-    Only some warm starts are stored (:class:`~brach_ocp.studies.sweep.WarmStarts`): the
-    finished cases between the stored one and the first unfinished case are solved again,
-    known, to pass the warm start on. With none stored, the block starts cold, so the
-    warm-start history stays the same.
+    Only some warm starts are stored (:func:`stores_warm`): the finished cases between the
+    stored one and the first unfinished case are solved again, known, to pass the warm start
+    on. With none stored, the block starts cold, so the warm-start history stays the same.
     """
     tasks = []
     for block in blocks:
         first = next((k for k, case in enumerate(block) if case.id not in finished), None)
         if first is not None:
             start, warm = _resume_point(block, first, folder)
-            tasks.append(Task(block[start:], warm, first - start))
+            tasks.append(Task(block[start:], warm, first - start, start))
     return tasks
 
 

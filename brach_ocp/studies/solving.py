@@ -15,7 +15,7 @@ from brach_ocp.api import solve
 from brach_ocp.model.glide import GLIDE_PARAMETERS
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
-from brach_ocp.studies.plan import Case, Task
+from brach_ocp.studies.plan import Case, Task, stores_warm
 from brach_ocp.studies.results import trajectory_csv
 from brach_ocp.studies.signals import raise_if_interrupted
 
@@ -30,10 +30,11 @@ _SOLVE_LOCK = threading.Lock()
 class Outcome:
     """A finished case as it travels back: its row, its trajectory and the next warm start.
 
-    ``warm`` is what the next case of the block starts from: this case's solution if it
-    succeeded, otherwise the warm start this case itself received (stored for some cases
-    only, to resume from). ``digest`` is the case's definition hash (:attr:`Case.digest`),
-    stored with its row.
+    ``warm`` is what the next case of the block starts from, packed: this case's solution if
+    it succeeded, otherwise the warm start this case itself received. It is packed only
+    where it is stored or travels on (:func:`~brach_ocp.studies.plan.stores_warm`, Dask),
+    None elsewhere. ``digest`` is the case's definition hash (:attr:`Case.digest`), stored
+    with its row.
     """
 
     case: str
@@ -84,6 +85,23 @@ def _picklable(value: Any) -> bool:
 def solve_case(case: Case, previous: bytes | Outcome | None = None) -> Outcome:
     """Solve one case from the warm start ``previous`` (bytes, or the previous Outcome).
 
+    The outcome carries the packed warm start it passes on (for Dask, where each case is a
+    task of its own).
+
+    Raises
+    ------
+    Interrupted
+        If SIGINT or SIGTERM arrived during the solve: the case must not be recorded.
+    """
+    warm = previous.warm if isinstance(previous, Outcome) else previous
+    outcome, solution = _solve(case, unpack_warm(warm) if warm is not None else None)
+    outcome.warm = pack_warm(solution) if solution.success else warm
+    return outcome
+
+
+def _solve(case: Case, guess: Solution | None) -> tuple[Outcome, Solution]:
+    """Solve one case from ``guess``: its outcome (no warm start packed) and its solution.
+
     A method that raises is recorded as a failed case, never propagated: a sweep goes on.
 
     Raises
@@ -92,9 +110,7 @@ def solve_case(case: Case, previous: bytes | Outcome | None = None) -> Outcome:
         If SIGINT or SIGTERM arrived during the solve (Ipopt may have ended it early): the
         case must not be recorded.
     """
-    warm = previous.warm if isinstance(previous, Outcome) else previous
     problem = case.make_problem()
-    guess = unpack_warm(warm) if warm is not None else None
     with _SOLVE_LOCK:
         try:
             solution = solve(problem, method=case.method, initial_guess=guess, **case.options)
@@ -109,8 +125,7 @@ def solve_case(case: Case, previous: bytes | Outcome | None = None) -> Outcome:
     columns = _trajectory_columns(solution)
     row = case_row(case, solution, guess is not None, bool(columns))
     trajectory = trajectory_csv(columns) if columns else ""
-    next_warm = pack_warm(solution) if solution.success else warm
-    return Outcome(case.id, row, trajectory, next_warm, case.digest)
+    return Outcome(case.id, row, trajectory, None, case.digest), solution
 
 
 def _trajectory_columns(solution: Solution) -> dict[str, np.ndarray]:
@@ -148,13 +163,21 @@ def _plain(value: Any) -> Any:
 
 
 def run_block(task: Task, emit: Emit) -> None:
-    """Solve a block serially, each case from the previous outcome's warm start.
+    """Solve a block serially, each case from the last solution before it in the block.
 
-    The task's known cases only pass their warm start on: they are not emitted.
+    The warm start passes from case to case as the solution itself: its packed copy holds
+    the same (pickling is exact), and is made only where it is stored
+    (:func:`~brach_ocp.studies.plan.stores_warm`). The task's known cases only pass their
+    warm start on: they are not emitted.
     """
-    warm = task.warm
+    guess = unpack_warm(task.warm) if task.warm is not None else None
+    size = task.position + len(task.cases)
     for k, case in enumerate(task.cases):
-        outcome = solve_case(case, warm)
-        warm = outcome.warm
-        if k >= task.known and not emit(outcome):
+        outcome, solution = _solve(case, guess)
+        guess = solution if solution.success else guess
+        if k < task.known:
+            continue
+        if guess is not None and stores_warm(task.position + k, size):
+            outcome.warm = pack_warm(guess)
+        if not emit(outcome):
             return

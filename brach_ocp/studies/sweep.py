@@ -26,16 +26,13 @@ from brach_ocp.studies import signals
 from brach_ocp.studies.assembly import Figures, assemble, draw
 from brach_ocp.studies.config import StudyConfig
 from brach_ocp.studies.executors import Executor
-from brach_ocp.studies.plan import Case, Task, pending_tasks, plan
+from brach_ocp.studies.plan import Case, Task, pending_tasks, plan, stores_warm
 from brach_ocp.studies.pool import WorkerError
 from brach_ocp.studies.progress import Progress, note
 from brach_ocp.studies.results import ResultsFolder
 from brach_ocp.studies.solving import Outcome
 
 __all__ = ["RunReport", "WorkerError", "run_study"]
-
-#: Every this many cases of a block, the warm start passed on is stored (:class:`WarmStarts`).
-WARM_EVERY = 10
 
 
 @dataclass
@@ -92,50 +89,6 @@ class RunReport:
                 f"{self.folder}/cases/: continue with --resume."
             )
         return text
-
-
-class WarmStarts:
-    """The warm starts a run stores, so that a resumed block solves few cases twice.
-
-    One file per case would cost a write per case; instead the warm start is stored for
-    every :data:`WARM_EVERY`-th case of a block and, when the solving ends (done, stopped,
-    interrupted or failed), for the last case written of each block left unfinished. A resume
-    after ``kill -9`` solves again at most ``WARM_EVERY - 1`` finished cases per block
-    (:func:`~brach_ocp.studies.plan.pending_tasks`) and writes none of them.
-
-    Parameters
-    ----------
-    folder : ResultsFolder
-        Where they are stored.
-    blocks : list of list of Case
-        Every block of the study.
-    """
-
-    def __init__(self, folder: ResultsFolder, blocks: list[list[Case]]) -> None:
-        self.folder = folder
-        self.places = {
-            case.id: (b, k, len(block))
-            for b, block in enumerate(blocks)
-            for k, case in enumerate(block)
-        }
-        self.latest: dict[int, Outcome] = {}  # by block: its last case written, warm not stored
-
-    def written(self, outcome: Outcome) -> None:
-        """Note that ``outcome`` is written; store its warm start if its place asks for it."""
-        block, k, size = self.places[outcome.case]
-        self.latest.pop(block, None)
-        if outcome.warm is None or k == size - 1:  # no warm start yet, or nothing follows
-            return
-        if (k + 1) % WARM_EVERY == 0:
-            self.folder.write_warm(outcome.case, outcome.warm)
-        else:
-            self.latest[block] = outcome
-
-    def close(self) -> None:
-        """Store the warm start of the last case written in each block left unfinished."""
-        for outcome in self.latest.values():
-            self.folder.write_warm(outcome.case, outcome.warm)
-        self.latest.clear()
 
 
 def run_study(
@@ -275,12 +228,15 @@ def _execute(
     bar = Progress(len(all_cases), skipped, progress)
     solved, solved_at = 0, 0.0
 
-    warm_starts = WarmStarts(folder, blocks)
+    stored = {
+        case.id for block in blocks for k, case in enumerate(block) if stores_warm(k, len(block))
+    }
 
     def emit(outcome: Outcome) -> bool:
         nonlocal solved, solved_at
         folder.write_case(outcome.case, outcome.row, outcome.trajectory, outcome.digest)
-        warm_starts.written(outcome)
+        if outcome.warm is not None and outcome.case in stored:
+            folder.write_warm(outcome.case, outcome.warm)
         solved, solved_at = solved + 1, time.perf_counter()
         bar.update()
         return max_cases is None or solved < max_cases
@@ -290,8 +246,6 @@ def _execute(
     except BaseException:
         bar.close(last_line=False)
         raise
-    finally:
-        warm_starts.close()
     bar.close()
     solved_at = solved_at or time.perf_counter()
     rows = folder.case_rows(case.id for case in all_cases)
