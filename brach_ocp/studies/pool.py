@@ -29,7 +29,7 @@ GRACE_SECONDS = 2.0
 #: Exit code of a worker whose parent died.
 ORPHANED = 3
 #: Most items a worker sends in one message, and the seconds an item may wait for others.
-BATCH_ITEMS, BATCH_SECONDS = 25, 0.05
+BATCH_ITEMS, BATCH_SECONDS = 25, 0.02
 
 #: A job: a function called as ``function(*args, send)``, and its arguments.
 Job = tuple[Callable[..., None], tuple[Any, ...]]
