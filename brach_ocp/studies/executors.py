@@ -3,8 +3,9 @@
 * serial: in this process;
 * process pool (``workers > 1``): whole blocks go to worker processes
   (:class:`~brach_ocp.studies.pool.WorkerPool`), which keep their built solvers (cached per
-  process) from block to block and stream each finished case back; the same workers draw
-  each figure as soon as the cases it shows are finished (while the others are solved);
+  process) from block to block and stream the finished cases back in small batches; the
+  same workers draw each figure as soon as the cases it shows are finished (while the
+  others are solved);
 * Dask (``dask="local"`` or a scheduler address): one task per case, chained on the previous
   case of its block, so the warm start travels with the task graph.
 

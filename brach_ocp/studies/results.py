@@ -66,8 +66,8 @@ _FILES = (
     "report.md",
     "figures.json",
 )
-#: libyaml's safe loader and dumper where installed (the same documents, several times faster:
-#: https://pyyaml.org/wiki/PyYAMLDocumentation, "Installation").
+#: The LibYAML-based safe loader and dumper where the bindings are installed (the same
+#: documents, several times faster; PyYAML's README, https://github.com/yaml/pyyaml).
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 _FOLDERS = ("cases", "trajectories", "figures")
