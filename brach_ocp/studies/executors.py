@@ -3,8 +3,9 @@
 * serial: in this process;
 * process pool (``workers > 1``): whole blocks go to worker processes
   (:class:`~brach_ocp.studies.pool.WorkerPool`), which keep their built solvers (cached per
-  process) from block to block and stream each finished case back; the same workers draw
-  each figure as soon as the cases it shows are finished (while the others are solved);
+  process) from block to block and stream the finished cases back in small batches; the
+  same workers draw each figure as soon as the cases it shows are finished (while the
+  others are solved);
 * Dask (``dask="local"`` or a scheduler address): one task per case, chained on the previous
   case of its block, so the warm start travels with the task graph.
 
@@ -19,7 +20,7 @@ from typing import Any
 
 from brach_ocp.studies.assembly import Figures, draw_job
 from brach_ocp.studies.plan import Task
-from brach_ocp.studies.pool import WorkerPool
+from brach_ocp.studies.pool import WorkerPool, prestart
 from brach_ocp.studies.results import StudyError
 from brach_ocp.studies.solving import Emit, Outcome, run_block, solve_case
 
@@ -39,8 +40,8 @@ def run_serial(tasks: Sequence[Task], emit: Emit) -> None:
             return False
         return True
 
-    for cases, warm in tasks:
-        run_block(cases, warm, forward)
+    for task in tasks:
+        run_block(task, forward)
         if stopped:
             return
 
@@ -55,7 +56,7 @@ def run_pool(
     their current case; the cases still arriving are emitted too. An interrupt terminates
     the workers at once.
     """
-    jobs = [(run_block, (cases, warm)) for cases, warm in tasks]
+    jobs = [(run_block, (task,)) for task in tasks]
     count = workers if figures is not None else min(workers, len(jobs))
     with WorkerPool(count, jobs, sealed=figures is None) as pool:
 
@@ -107,17 +108,22 @@ def dask_client(address: str, workers: int) -> tuple[Any, Any]:
 
 
 def run_dask(client: Any, tasks: Sequence[Task], emit: Emit) -> None:
-    """One Dask task per case, each depending on the previous case of its block."""
+    """One Dask task per case, each depending on the previous case of its block.
+
+    The known cases of a task are solved for their warm start only: they are not emitted.
+    """
     from distributed import as_completed
 
-    futures = []
-    for cases, warm in tasks:
-        previous: Any = warm
-        for case in cases:
+    futures, emitted = [], []
+    for task in tasks:
+        previous: Any = task.warm
+        for k, case in enumerate(task.cases):
             previous = client.submit(solve_case, case, previous, pure=False)
             futures.append(previous)
+            if k >= task.known:
+                emitted.append(previous)
     try:
-        for future in as_completed(futures):
+        for future in as_completed(emitted):
             if not emit(future.result()):
                 return
     finally:
@@ -128,7 +134,8 @@ class Executor:
     """Where the blocks run: here, on a local process pool, or on Dask.
 
     Dask connects when the executor is made, so that an unreachable scheduler is reported
-    before anything is written.
+    before anything is written; for a pool, the forkserver starts then, to import the package
+    while the results folder is prepared.
     """
 
     def __init__(self, workers: int, dask: str | None = None) -> None:
@@ -136,6 +143,8 @@ class Executor:
         self.client = self.cluster = None
         if dask is not None:
             self.client, self.cluster = dask_client(dask, workers)
+        elif workers > 1:
+            prestart()
         self.mode = f"Dask {dask}" if dask else "serial"
 
     def run(self, tasks: Sequence[Task], emit: Emit, figures: Figures | None = None) -> None:

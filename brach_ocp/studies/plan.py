@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from brach_ocp.model.problem import Problem
 from brach_ocp.studies.config import StudyConfig
@@ -49,8 +49,34 @@ class Case:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-#: A block to run: its cases and the warm start of the first one (a packed solution or None).
-Task = tuple[list[Case], bytes | None]
+#: The warm start passed on after every this many cases of a block is stored, to resume from.
+WARM_EVERY = 10
+
+
+class Task(NamedTuple):
+    """A block to run from one of its cases: the cases, the warm start of the first one, how
+    many are known, and where the first one is in its block.
+
+    ``warm`` is a packed solution (:func:`~brach_ocp.studies.solving.pack_warm`) or None for
+    a cold start. The first ``known`` cases were finished by an earlier run: they are solved
+    again only for the warm start they pass on (the same, the solves being deterministic),
+    and neither emitted nor written. ``position`` is the index of ``cases[0]`` in its block.
+    """
+
+    cases: list[Case]
+    warm: bytes | None
+    known: int = 0
+    position: int = 0
+
+
+def stores_warm(position: int, size: int) -> bool:
+    """Whether the warm start passed on after the case at ``position`` of a block of ``size``
+    cases is stored: after every :data:`WARM_EVERY`-th case, except the last (none follows).
+
+    Storing every one would cost a file per case; a resume solves again, without writing
+    them, the finished cases after the last one stored (:func:`pending_tasks`).
+    """
+    return (position + 1) % WARM_EVERY == 0 and position + 1 < size
 
 
 def case_id(law: str, index: int, method: str, count: int) -> str:
@@ -83,18 +109,30 @@ def plan(config: StudyConfig) -> list[list[Case]]:
 def pending_tasks(
     blocks: list[list[Case]], finished: set[str], folder: ResultsFolder
 ) -> list[Task]:
-    """The blocks still to run, each from its first unfinished case.
+    """The blocks still to run, each from the last stored warm start before its first
+    unfinished case.
 
-    A block resumes from the warm start stored with the case before; if that is missing the
-    whole block is redone from its cold start, so the warm-start history stays the same.
+    Only some warm starts are stored (:func:`stores_warm`): the finished cases between the
+    stored one and the first unfinished case are solved again, known, to pass the warm start
+    on. With none stored, the block starts cold, so the warm-start history stays the same.
     """
     tasks = []
     for block in blocks:
         first = next((k for k, case in enumerate(block) if case.id not in finished), None)
-        if first is None:
-            continue
-        warm = folder.warm(block[first - 1].id) if first > 0 else None
-        if first > 0 and warm is None:
-            first = 0
-        tasks.append((block[first:], warm))
+        if first is not None:
+            start, warm = _resume_point(block, first, folder)
+            tasks.append(Task(block[start:], warm, first - start, start))
     return tasks
+
+
+def _resume_point(block: list[Case], first: int, folder: ResultsFolder) -> tuple[int, bytes | None]:
+    """The index a block resumes from (solving ``block[first]`` next) and its warm start.
+
+    That is the case after the last one before ``first`` with a stored warm start, or the
+    block's first case, cold.
+    """
+    for k in range(first - 1, -1, -1):
+        warm = folder.warm(block[k].id)
+        if warm is not None:
+            return k + 1, warm
+    return 0, None

@@ -26,7 +26,7 @@ from brach_ocp.studies import signals
 from brach_ocp.studies.assembly import Figures, assemble, draw
 from brach_ocp.studies.config import StudyConfig
 from brach_ocp.studies.executors import Executor
-from brach_ocp.studies.plan import Case, Task, pending_tasks, plan
+from brach_ocp.studies.plan import Case, Task, pending_tasks, plan, stores_warm
 from brach_ocp.studies.pool import WorkerError
 from brach_ocp.studies.progress import Progress, note
 from brach_ocp.studies.results import ResultsFolder
@@ -223,16 +223,20 @@ def _execute(
     On a process pool its workers draw ``figures`` as their cases finish.
     """
     all_cases = [case for block in blocks for case in block]
-    redo = {case.id for cases, _ in tasks for case in cases}
+    redo = {case.id for task in tasks for case in task.cases[task.known :]}
     skipped = sum(case.id not in redo for case in all_cases)
     bar = Progress(len(all_cases), skipped, progress)
     solved, solved_at = 0, 0.0
 
+    stored = {
+        case.id for block in blocks for k, case in enumerate(block) if stores_warm(k, len(block))
+    }
+
     def emit(outcome: Outcome) -> bool:
         nonlocal solved, solved_at
-        folder.write_case(
-            outcome.case, outcome.row, outcome.trajectory, outcome.warm, outcome.digest
-        )
+        folder.write_case(outcome.case, outcome.row, outcome.trajectory, outcome.digest)
+        if outcome.warm is not None and outcome.case in stored:
+            folder.write_warm(outcome.case, outcome.warm)
         solved, solved_at = solved + 1, time.perf_counter()
         bar.update()
         return max_cases is None or solved < max_cases
