@@ -73,8 +73,8 @@ def _options(items: Sequence[str], qualified: bool) -> dict[str, Any]:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     import brach_ocp as bo
-    from brach_ocp.studies.report import format_table
     from brach_ocp.studies.signals import raise_if_interrupted
+    from brach_ocp.studies.tables import format_table
 
     problem = _problem(args)
     try:
@@ -157,7 +157,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _is_aircraft(path: str) -> bool:
     """True for a config with a top-level ``aircraft:`` key (docs/aircraft.md)."""
-    from brach_ocp.studies.aircraft_study import is_aircraft_config
+    from brach_ocp.studies.aircraft_config import is_aircraft_config
     from brach_ocp.studies.config_yaml import load_yaml, read_config_text
 
     data, _ = load_yaml(read_config_text(Path(path)), path)
@@ -166,7 +166,8 @@ def _is_aircraft(path: str) -> bool:
 
 def _run_aircraft(args: argparse.Namespace) -> int:
     """``run`` on an aircraft config: its problem by each of its methods, then the report."""
-    from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
+    from brach_ocp.studies.aircraft_config import load_aircraft_config
+    from brach_ocp.studies.aircraft_study import run_aircraft_study
 
     args.resumable = False  # an aircraft study writes its folder only when every method ran
     try:
@@ -185,13 +186,13 @@ def _run_aircraft(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from brach_ocp.studies.report import (
+    from brach_ocp.studies.results import ResultsFolder
+    from brach_ocp.studies.tables import (
         format_table,
         method_table_rows,
         pair_table_rows,
         pairs_of_rows,
     )
-    from brach_ocp.studies.results import ResultsFolder
 
     folder = ResultsFolder(args.results)
     rows, note = _rows_of(folder)
@@ -207,7 +208,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _rows_of(folder) -> tuple[list[dict[str, Any]], str]:
-    from brach_ocp.studies.results import StudyError
+    from brach_ocp.studies.errors import StudyError
 
     if folder.summary_csv.exists():
         return folder.read_summary(), ""
@@ -279,8 +280,8 @@ def _run_command(args: argparse.Namespace) -> int:
     """Run one subcommand; user errors and crashes become one line of stderr."""
     from brach_ocp.studies import console
     from brach_ocp.studies.config import ConfigError
+    from brach_ocp.studies.errors import StudyError
     from brach_ocp.studies.pool import WorkerError
-    from brach_ocp.studies.results import StudyError
 
     stream = console.stream()
     try:

@@ -29,7 +29,8 @@ import pytest
 from brach_ocp.aircraft.climb import min_time_climb_problem
 from brach_ocp.aircraft.glider import sailplane_glide_problem
 from brach_ocp.methods.ocp_api import solve_ocp
-from brach_ocp.studies.aircraft_study import PATH_METRICS, path_agreement, run_aircraft_study
+from brach_ocp.studies.aircraft_metrics import PATH_METRICS, path_agreement
+from brach_ocp.studies.aircraft_study import run_aircraft_study
 
 SAILPLANE_TIME_TOL = 1e-8
 SAILPLANE_PATH_TOL = {"max_dh": 1e-5, "max_dv": 1e-5, "max_dgamma_deg": 1e-4, "max_dx": 1e-5}

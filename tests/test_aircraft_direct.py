@@ -45,7 +45,8 @@ from brach_ocp.aircraft.model import aircraft_model
 from brach_ocp.methods.ocp_api import solve_ocp
 from brach_ocp.methods.ocp_collocation import CollocationGrid, OcpCollocation
 from brach_ocp.solution import Status
-from brach_ocp.studies.aircraft_study import load_aircraft_config, run_aircraft_study
+from brach_ocp.studies.aircraft_config import load_aircraft_config
+from brach_ocp.studies.aircraft_study import run_aircraft_study
 
 CLIMB_REFERENCE, CLIMB_TOLERANCE = 320.691, 0.05
 PUBLISHED = 321.0

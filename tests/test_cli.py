@@ -496,7 +496,7 @@ def rows_of(c, lowest_y):
     ],
 )
 def test_trough_trend_is_stated_from_the_numbers(law, lows, statement):
-    from brach_ocp.studies.report import trough_statement
+    from brach_ocp.studies.statements import trough_statement
 
     text = trough_statement(law, rows_of(range(1, len(lows) + 1), lows), "collocation")
     assert text.startswith(statement)

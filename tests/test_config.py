@@ -12,7 +12,7 @@ import yaml
 
 from brach_ocp.methods import METHODS
 from brach_ocp.model.problem import PAPER_DATA
-from brach_ocp.studies.aircraft_study import is_aircraft_config, load_aircraft_config
+from brach_ocp.studies.aircraft_config import is_aircraft_config, load_aircraft_config
 from brach_ocp.studies.config import ConfigError, load_config, parse_config
 from brach_ocp.studies.config_yaml import MAX_CONFIG_BYTES, MAX_DEPTH
 

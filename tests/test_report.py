@@ -12,7 +12,7 @@ import yaml
 import brach_ocp as bo
 from brach_ocp import cli
 from brach_ocp.plotting import caption
-from brach_ocp.studies.report import coefficient, markdown_table
+from brach_ocp.studies.tables import coefficient, markdown_table
 
 CONFIG = {
     "title": "report test",

@@ -15,7 +15,7 @@ from brach_ocp.plotting.style import (
     fitting_unit,
     law_title,
 )
-from brach_ocp.studies.report import C_UNITS
+from brach_ocp.studies.tables import C_UNITS
 
 _INFEASIBLE = ("infeasible_energy", "infeasible_drag")
 _QUANTITIES = (

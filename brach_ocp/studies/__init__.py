@@ -8,7 +8,8 @@
 
 from brach_ocp.studies.compare import Comparison, Track, agreement, compare
 from brach_ocp.studies.config import ConfigError, StudyConfig, load_config, parse_config
-from brach_ocp.studies.results import ResultsFolder, StudyError
+from brach_ocp.studies.errors import StudyError
+from brach_ocp.studies.results import ResultsFolder
 from brach_ocp.studies.sweep import RunReport, WorkerError, run_study
 
 __all__ = [

@@ -220,7 +220,7 @@ class Comparison:
 
     def to_text(self) -> str:
         """The two tables, aligned for a terminal."""
-        from brach_ocp.studies.report import format_table, method_table_rows, pair_table_rows
+        from brach_ocp.studies.tables import format_table, method_table_rows, pair_table_rows
 
         p = self.problem
         title = (

@@ -19,9 +19,9 @@ from collections.abc import Sequence
 from typing import Any
 
 from brach_ocp.studies.assembly import Figures, draw_job
+from brach_ocp.studies.errors import StudyError
 from brach_ocp.studies.plan import Task
 from brach_ocp.studies.pool import WorkerPool, prestart
-from brach_ocp.studies.results import StudyError
 from brach_ocp.studies.solving import Emit, Outcome, run_block, solve_case
 
 #: Seconds to wait for a Dask scheduler.

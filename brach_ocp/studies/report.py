@@ -1,33 +1,32 @@
-"""Tables for the terminal and ``report.md``, with trends stated from the computed numbers.
+"""``report.md`` of a results folder: its sections, from the problem to the units of the data files.
 
-Every column of a table has one fixed precision, chosen for what the numbers can say: final
-times to 1e-10 s (the methods agree to about 1e-10 relative), heights and speeds to 1 mm and
-1 mm/s, the abscissa of the lowest point to 0.1 m (the path is flat there: on the paper's data the
-methods place it up to 6 cm apart).
+The tables are formatted by :mod:`brach_ocp.studies.tables`, the trends stated by
+:mod:`brach_ocp.studies.statements`.
 """
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from brach_ocp.api import solve
 from brach_ocp.model.problem import Problem
-from brach_ocp.studies.results import ResultsFolder, atomic_write
+from brach_ocp.studies.result_files import atomic_write
+from brach_ocp.studies.results import ResultsFolder
+from brach_ocp.studies.statements import quantity_statement, trough_statement
+from brach_ocp.studies.tables import (
+    C_UNITS,
+    CYCLOID,
+    DRIFT_HEADER,
+    cycloid_row,
+    markdown_table,
+    method_table_rows,
+    pair_table_rows,
+    pairs_of_rows,
+)
 
-#: What the paper states about the trough depth (section 5, Figs 2-4), to set beside ours.
-PAPER_TROUGH = {"constant": "deepens", "linear": "deepens", "quadratic": "rises"}
-#: Changes below this (relative to the quantity) count as "no change" when stating a trend.
-TREND_TOLERANCE = 1e-9
-
-#: Units of ``c`` per drag law (32)-(34).
-C_UNITS = {"none": "", "constant": "m/s²", "linear": "1/s", "quadratic": "1/m"}
 #: Units of the columns of ``summary.csv`` (agreement columns ``<metric>_vs_<method>`` by
 #: metric) and of ``trajectories/*.csv``; "1" is a dimensionless ratio, "—" not a quantity.
 COLUMN_UNITS = {
@@ -61,287 +60,6 @@ COLUMN_UNITS = {
 }
 #: Columns of ``trajectories/*.csv`` (``lam`` only for the methods that estimate ``λ``).
 TRAJECTORY_COLUMNS = ("x", "y", "slope", "v", "t", "lam")
-#: The method column's name for the closed-form reference row of :func:`cycloid_row`.
-CYCLOID = "cycloid (closed form)"
-_METHOD_HEADERS = (
-    "method",
-    "status",
-    "final time (s)",
-    "lowest x (m)",
-    "lowest y (m)",
-    "final speed (m/s)",
-    "iterations",
-    "wall time (ms)",
-)
-_DRIFT_HEADER = "first-integral drift"
-_PAIR_HEADERS = (
-    "pair",
-    "|Δt|/t",
-    "max |Δy| (m)",
-    "max |Δv| (m/s)",
-    "max |Δλ| (s³/m²)",
-    "max |Δλ| / max |λ|",
-)
-
-
-def _fixed(value: Any, decimals: int) -> str:
-    """``value`` with ``decimals`` decimals; "—" for NaN or a missing value."""
-    if not isinstance(value, (int, float)) or math.isnan(value):
-        return "—"
-    return f"{value:.{decimals}f}"
-
-
-def _small(value: Any) -> str:
-    if not isinstance(value, (int, float)) or math.isnan(value):
-        return "—"
-    return f"{value:.2e}"
-
-
-def coefficient(law: str, c: float) -> str:
-    """A drag coefficient as written in tables and legends.
-
-    Parameters
-    ----------
-    law : str
-        The drag law, which gives the unit (:data:`C_UNITS`).
-    c : float
-        The coefficient.
-
-    Returns
-    -------
-    str
-        ``1 m/s²``, ``0.01 1/s``, ``2.5e-5 1/m`` (an exponent below 1e-3); ``0`` without drag.
-    """
-    return f"{_plain_number(c)} {C_UNITS.get(law, '')}".rstrip()
-
-
-def _plain_number(c: float) -> str:
-    """``c`` in its shortest form, with an exponent (``2.5e-5``) below 1e-3."""
-    if c != 0 and abs(c) < 1e-3:
-        mantissa, exponent = f"{c:e}".split("e")
-        return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
-    return f"{c:g}"
-
-
-def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """An aligned plain-text table: text columns left, numeric columns right."""
-    widths = [
-        max(len(str(h)), *(len(r[k]) for r in rows)) if rows else len(h)
-        for k, h in enumerate(headers)
-    ]
-    numeric = [k > 0 and all(_looks_numeric(r[k]) for r in rows) for k in range(len(headers))]
-
-    def line(cells: Sequence[str]) -> str:
-        parts = [
-            c.rjust(w) if num else c.ljust(w)
-            for c, w, num in zip(cells, widths, numeric, strict=True)
-        ]
-        return "  ".join(parts).rstrip()
-
-    return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in rows)])
-
-
-def markdown_table(
-    headers: Sequence[str], rows: Sequence[Sequence[str]], align: bool = True
-) -> str:
-    """A GitHub-flavoured Markdown table.
-
-    Parameters
-    ----------
-    headers : sequence of str
-        The header cells.
-    rows : sequence of sequence of str
-        The body cells.
-    align : bool
-        Right-align the columns (after the first) whose cells are all numbers.
-
-    Returns
-    -------
-    str
-        The table, one line per row, with ``|`` in cells escaped.
-    """
-    numeric = [
-        align and k > 0 and all(_looks_numeric(r[k]) for r in rows) for k in range(len(headers))
-    ]
-    rule = ["---:" if num else "---" for num in numeric]
-    body = [headers, rule, *rows]
-    return "\n".join("| " + " | ".join(cell.replace("|", "\\|") for cell in r) + " |" for r in body)
-
-
-def _looks_numeric(text: str) -> bool:
-    try:
-        float(text.replace("—", "nan"))
-    except ValueError:
-        return False
-    return True
-
-
-def method_table_rows(
-    rows: Sequence[dict[str, Any]], with_case: bool = False
-) -> tuple[list[str], list[list[str]]]:
-    """Headers and cells of the per-method table (``with_case`` adds drag and c).
-
-    A column of the first-integral drift (relative, of ``C`` and ``H``) is added when a row
-    has one.
-    """
-    drift = any(math.isfinite(r.get("first_integral_drift", math.nan)) for r in rows)
-    headers = (["drag", "c"] if with_case else []) + list(_METHOD_HEADERS)
-    headers += [_DRIFT_HEADER] if drift else []
-    cells = []
-    for r in rows:
-        lead = [r["drag"], coefficient(r["drag"], r["c"])] if with_case else []
-        cells.append(
-            [
-                *lead,
-                r["method"],
-                r["status"],
-                _fixed(r["final_time"], 10),
-                _fixed(r["lowest_x"], 1),
-                _fixed(r["lowest_y"], 3),
-                _fixed(r["final_speed"], 3),
-                str(r["iterations"]),
-                _fixed(r["wall_time"] * 1000.0, 1),
-                *([_small(r.get("first_integral_drift", math.nan))] if drift else []),
-            ]
-        )
-    return headers, cells
-
-
-def cycloid_row(problem: Problem) -> dict[str, Any]:
-    """The frictionless reference as a row of the per-method table.
-
-    Parameters
-    ----------
-    problem : Problem
-        The study's problem; its drag is ignored.
-
-    Returns
-    -------
-    dict
-        The fields :func:`method_table_rows` reads, for the closed-form cycloid between the
-        same points (method :data:`CYCLOID`).
-    """
-    exact = solve(problem.with_(drag="none", c=0.0), "analytic")
-    low_x, low_y = exact.lowest_point
-    return {
-        "drag": "none",
-        "c": 0.0,
-        "method": CYCLOID,
-        "status": str(exact.status),
-        "final_time": exact.final_time,
-        "lowest_x": low_x,
-        "lowest_y": low_y,
-        "final_speed": exact.final_speed,
-        "iterations": "—",
-        "wall_time": math.nan,
-    }
-
-
-def pair_table_rows(
-    pairs: Sequence[dict[str, Any]], with_case: bool = False
-) -> tuple[list[str], list[list[str]]]:
-    """Headers and cells of the agreement table (``with_case`` adds drag and c)."""
-    headers = (["drag", "c"] if with_case else []) + list(_PAIR_HEADERS)
-    cells = []
-    for p in pairs:
-        lead = [p["drag"], coefficient(p["drag"], p["c"])] if with_case else []
-        metrics = [_small(p[m]) for m in ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel")]
-        cells.append([*lead, f"{p['a']} vs {p['b']}", *metrics])
-    return headers, cells
-
-
-def pairs_of_rows(
-    rows: Sequence[dict[str, Any]], compare: Sequence[Sequence[str]]
-) -> list[dict[str, Any]]:
-    """The agreement metrics of summary rows, one entry per case and compared pair."""
-    pairs = []
-    for row in rows:
-        for a, b in compare:
-            if row["method"] == a and f"dt_rel_vs_{b}" in row:
-                metrics = {
-                    m: row.get(f"{m}_vs_{b}", math.nan)
-                    for m in ("dt_rel", "max_dy", "max_dv", "max_dlam", "max_dlam_rel")
-                }
-                pairs.append({"drag": row["drag"], "c": row["c"], "a": a, "b": b, **metrics})
-    return pairs
-
-
-def trend(values: Sequence[float]) -> str:
-    """``"increases"``, ``"decreases"``, ``"is constant"`` or ``"is not monotonic"``."""
-    steps = [b - a for a, b in itertools.pairwise(values)]
-    scale = max(abs(v) for v in values) or 1.0
-    up = [s > TREND_TOLERANCE * scale for s in steps]
-    down = [s < -TREND_TOLERANCE * scale for s in steps]
-    if all(up):
-        return "increases"
-    if all(down):
-        return "decreases"
-    if not any(up) and not any(down):
-        return "is constant"
-    return "is not monotonic"
-
-
-_TROUGH_WORDS = {"decreases": "deepens", "increases": "rises", "is constant": "stays level"}
-
-
-def _turn(values: Sequence[float]) -> int | None:
-    """Index of the single extremum between two monotonic runs, if ``values`` has one."""
-    k = int(np.argmin(values)) if values[1] < values[0] else int(np.argmax(values))
-    if 0 < k < len(values) - 1 and all(
-        trend(part) in ("increases", "decreases") for part in (values[: k + 1], values[k:])
-    ):
-        return k
-    return None
-
-
-def trough_statement(law: str, rows: Sequence[dict[str, Any]], method: str) -> str:
-    """How the lowest point moves with ``c`` for one law, from the successful rows given.
-
-    States a monotonic trend, or one turn (deepens up to some ``c``, then rises), or that the
-    lowest point is not monotonic in ``c``; then sets the paper's statement beside it.
-    """
-    points = sorted((r["c"], r["lowest_y"]) for r in rows if r["success"])
-    if len(points) < 2:
-        return f"{law}: fewer than two solved coefficients ({method}); no trend to state."
-    c, lows = [_plain_number(p[0]) for p in points], [p[1] for p in points]
-    span = f"lowest y {lows[0]:.1f} → {lows[-1]:.1f} m for c = {c[0]} → {c[-1]}, {method}"
-    direction = _TROUGH_WORDS.get(trend(lows))
-    turn = _turn(lows) if direction is None and len(lows) > 2 else None
-    if direction is not None:
-        text = f"{law}: the trough {direction} as c increases ({span})"
-    elif turn is not None:
-        first = _TROUGH_WORDS[trend(lows[: turn + 1])]
-        second = _TROUGH_WORDS[trend(lows[turn:])]
-        text = (
-            f"{law}: the trough {first} as c increases up to c = {c[turn]} (lowest y "
-            f"{lows[turn]:.1f} m), then {second} ({span})"
-        )
-        direction = first
-    else:
-        text = (
-            f"{law}: the trough moves non-monotonically as c increases ({span}; between "
-            f"{min(lows):.1f} and {max(lows):.1f} m)"
-        )
-    claim = PAPER_TROUGH.get(law)
-    if claim is not None:
-        if claim != direction:
-            text += f". The paper states that it {claim}: our numbers differ"
-        elif turn is not None:
-            text += f". The paper states that it {claim}, which holds up to c = {c[turn]}"
-        else:
-            text += ". The paper states the same"
-    return text + "."
-
-
-def quantity_statement(
-    law: str, rows: Sequence[dict[str, Any]], key: str, label: str, unit: str
-) -> str | None:
-    """How ``key`` changes with ``c`` for one law, or None with fewer than two points."""
-    points = sorted((r["c"], r[key]) for r in rows if r["success"])
-    if len(points) < 2:
-        return None
-    values = [v for _, v in points]
-    return f"{label} {trend(values)} with c ({values[0]:.3f} → {values[-1]:.3f} {unit})"
 
 
 def write_report(
@@ -401,7 +119,7 @@ def _results(config: dict, rows: list[dict[str, Any]]) -> list[str]:
     ]
     if any(math.isfinite(r.get("first_integral_drift", math.nan)) for r in rows):
         lines += [
-            f"The {_DRIFT_HEADER} is the largest change of the first integrals `C` and `H` "
+            f"The {DRIFT_HEADER} is the largest change of the first integrals `C` and `H` "
             "along the path, relative to their size (`docs/model.md`); only the indirect "
             "method has it.",
         ]

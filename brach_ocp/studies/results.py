@@ -20,20 +20,16 @@ Every file is written to a temporary name and renamed into place (``os.replace``
 that is killed leaves complete files or none. A case counts as finished when its ``.json``
 exists; that file is written after its trajectory, with the hash of the case definition it was
 solved for. A warm start is stored after its case's ``.json``.
+
+The lock is :mod:`brach_ocp.studies.folder_lock`; the files' text (atomic writes, CSV, versions)
+:mod:`brach_ocp.studies.result_files`.
 """
 
 from __future__ import annotations
 
-import csv
-import fcntl
-import io
 import json
-import math
 import os
-import platform
 import shutil
-import socket
-import time
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -42,22 +38,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from brach_ocp.solution import SUMMARY_FIELDS
+from brach_ocp.studies.errors import StudyError
+from brach_ocp.studies.folder_lock import LOCK_NAME, acquire_lock, probe_lock
+from brach_ocp.studies.result_files import atomic_write, summary_rows, summary_text, versions
 
-#: Leading columns of ``summary.csv``; optional and agreement columns follow.
-SUMMARY_COLUMNS = ("case", "drag", "c", *SUMMARY_FIELDS)
-#: Columns that follow (``first_integral_drift`` only when some case provides it), before the
-#: agreement columns ``<metric>_vs_<method>``.
-TRAILING_COLUMNS = ("warm_start", "first_integral_drift", "trajectory")
-_FLOAT = (
-    "c",
-    "final_time",
-    "lowest_x",
-    "lowest_y",
-    "final_speed",
-    "wall_time",
-    "first_integral_drift",
-)
 _FILES = (
     "run.json",
     "config.resolved.yaml",
@@ -71,49 +55,8 @@ _FILES = (
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 _FOLDERS = ("cases", "trajectories", "figures")
-#: The lock file of a results folder.
-LOCK_NAME = ".lock"
 #: Key of a case file holding the hash of the case definition (not part of the row).
 CASE_HASH = "case_hash"
-
-
-class StudyError(Exception):
-    """A user error in running a study (a folder conflict, a missing extra): exit code 2."""
-
-
-def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write ``data`` (text as UTF-8) to ``path`` through a temporary file (a unique name)
-    and ``os.replace``."""
-    folder, name = os.path.split(path)
-    temporary = os.path.join(folder, f".{name}.{os.urandom(8).hex()}.tmp")
-    with open(temporary, "xb") as f:  # binary: no text layer, a third less CPU per file
-        f.write(data.encode() if isinstance(data, str) else data)
-    os.replace(temporary, path)
-
-
-def trajectory_csv(columns: dict[str, np.ndarray]) -> str:
-    """CSV text of equal-length columns, every float written exactly (shortest round trip)."""
-    names = list(columns)
-    table = np.column_stack([np.asarray(columns[n], dtype=float) for n in names]).tolist()
-    lines = [",".join(names)] + [",".join(map(repr, row)) for row in table]
-    return "\n".join(lines) + "\n"
-
-
-def versions() -> dict[str, str]:
-    """Versions of brach_ocp, casadi, Ipopt (from casadi's bundled library), Python, numpy."""
-    import casadi
-
-    import brach_ocp
-
-    ipopt = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
-    ipopt_version = ipopt[-1].name.removeprefix("libipopt.so.") if ipopt else "unknown"
-    return {
-        "brach_ocp": brach_ocp.__version__,
-        "casadi": casadi.__version__,
-        "ipopt": ipopt_version,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-    }
 
 
 class ResultsFolder:
@@ -149,7 +92,7 @@ class ResultsFolder:
         if not self.path.exists():
             return
         if not locked:
-            _probe(self.path / LOCK_NAME)
+            probe_lock(self.path / LOCK_NAME)
         if force or all(p.name == LOCK_NAME for p in self.path.iterdir()):
             return
         stored = self.stored_digest()
@@ -195,7 +138,7 @@ class ResultsFolder:
         """
         try:
             self.path.mkdir(parents=True, exist_ok=True)
-            handle = _acquire(self.path / LOCK_NAME)
+            handle = acquire_lock(self.path / LOCK_NAME)
         except OSError as error:
             raise StudyError(
                 f"{self.path}: cannot create the results folder: {error.strerror or error}"
@@ -337,7 +280,7 @@ class ResultsFolder:
             raise StudyError(
                 f"{self.path}: no summary.csv here; is it a finished brach-ocp results folder?"
             ) from None
-        return [_typed(row) for row in csv.DictReader(io.StringIO(text))]
+        return summary_rows(text)
 
     # -- figures -----------------------------------------------------------------------------
     def figure_digests(self) -> dict[str, str]:
@@ -367,98 +310,3 @@ class ResultsFolder:
             raise StudyError(
                 f"{self.config_yaml}: cannot read the resolved config: {error}"
             ) from None
-
-
-def _acquire(path: Path) -> int:
-    """Lock ``path`` (``flock``, released when the process dies) and record the holder in it.
-
-    Raises
-    ------
-    StudyError
-        If another process holds the lock.
-    """
-    while True:
-        handle = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        _lock(handle, path)
-        if os.path.exists(path) and os.stat(path).st_ino == os.fstat(handle).st_ino:
-            break
-        os.close(handle)  # the holder removed the file between our open and lock: again
-    started = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
-    record = {"pid": os.getpid(), "host": socket.gethostname(), "started": started}
-    os.ftruncate(handle, 0)
-    os.write(handle, json.dumps(record).encode())
-    return handle
-
-
-def _probe(path: Path) -> None:
-    """Refuse an existing lock file that another process holds (creating none).
-
-    Raises
-    ------
-    StudyError
-        If another process holds the lock of ``path``.
-    """
-    try:
-        handle = os.open(path, os.O_RDWR)
-    except OSError:
-        return
-    _lock(handle, path)
-    os.close(handle)  # closing releases the lock
-
-
-def _lock(handle: int, path: Path) -> None:
-    """``flock`` the open lock file ``handle`` without waiting; closes it if that fails.
-
-    Raises
-    ------
-    StudyError
-        Naming the holder's pid, host and start time, if another process holds the lock.
-    """
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        holder = _holder(handle)
-        os.close(handle)
-        raise StudyError(
-            f"{path.parent}: in use by another brach-ocp run ({holder}); wait for it to end "
-            "or choose another --out"
-        ) from None
-
-
-def _holder(handle: int) -> str:
-    """The pid, host and start time recorded in a lock file, as text."""
-    try:
-        record = json.loads(os.pread(handle, 4096, 0))
-        return f"pid {record['pid']} on {record['host']}, started {record['started']}"
-    except (OSError, ValueError, KeyError, TypeError):
-        return "holder unknown"
-
-
-def summary_text(rows: list[dict[str, Any]]) -> str:
-    """CSV text of summary rows (floats exact; missing cells empty)."""
-    present = {key for row in rows for key in row}
-    columns = [
-        c for c in (*SUMMARY_COLUMNS, *TRAILING_COLUMNS) if c in present or c in SUMMARY_COLUMNS
-    ]
-    for row in rows:
-        columns += [key for key in row if key not in columns]
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n", restval="")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: repr(float(v)) if isinstance(v, float) else v for k, v in row.items()})
-    return buffer.getvalue()
-
-
-def _typed(row: dict[str, str]) -> dict[str, Any]:
-    typed: dict[str, Any] = {}
-    for key, text in row.items():
-        if key in ("success", "warm_start"):
-            typed[key] = text == "True"
-        elif key == "iterations":
-            typed[key] = int(text) if text else 0
-        elif key in _FLOAT or "_vs_" in key:
-            typed[key] = float(text) if text else math.nan
-        else:
-            typed[key] = text
-    return typed

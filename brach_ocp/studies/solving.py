@@ -16,7 +16,7 @@ from brach_ocp.model.glide import GLIDE_PARAMETERS
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, failure
 from brach_ocp.studies.plan import Case, Task, stores_warm
-from brach_ocp.studies.results import trajectory_csv
+from brach_ocp.studies.result_files import trajectory_csv
 from brach_ocp.studies.signals import raise_if_interrupted
 
 #: Trajectory columns, in file order (``lam`` only where the method provides it).

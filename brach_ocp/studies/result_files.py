@@ -1,0 +1,103 @@
+"""The files of a results folder as text: atomic writes, trajectory and summary CSV, versions.
+
+Floats are written exactly (their shortest round trip); the summary is read back typed.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from brach_ocp.solution import SUMMARY_FIELDS
+
+#: Leading columns of ``summary.csv``; optional and agreement columns follow.
+SUMMARY_COLUMNS = ("case", "drag", "c", *SUMMARY_FIELDS)
+#: Columns that follow (``first_integral_drift`` only when some case provides it), before the
+#: agreement columns ``<metric>_vs_<method>``.
+TRAILING_COLUMNS = ("warm_start", "first_integral_drift", "trajectory")
+_FLOAT = (
+    "c",
+    "final_time",
+    "lowest_x",
+    "lowest_y",
+    "final_speed",
+    "wall_time",
+    "first_integral_drift",
+)
+
+
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` (text as UTF-8) to ``path`` through a temporary file (a unique name)
+    and ``os.replace``."""
+    folder, name = os.path.split(path)
+    temporary = os.path.join(folder, f".{name}.{os.urandom(8).hex()}.tmp")
+    with open(temporary, "xb") as f:  # binary: no text layer, a third less CPU per file
+        f.write(data.encode() if isinstance(data, str) else data)
+    os.replace(temporary, path)
+
+
+def trajectory_csv(columns: dict[str, np.ndarray]) -> str:
+    """CSV text of equal-length columns, every float written exactly (shortest round trip)."""
+    names = list(columns)
+    table = np.column_stack([np.asarray(columns[n], dtype=float) for n in names]).tolist()
+    lines = [",".join(names)] + [",".join(map(repr, row)) for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def versions() -> dict[str, str]:
+    """Versions of brach_ocp, casadi, Ipopt (from casadi's bundled library), Python, numpy."""
+    import casadi
+
+    import brach_ocp
+
+    ipopt = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
+    ipopt_version = ipopt[-1].name.removeprefix("libipopt.so.") if ipopt else "unknown"
+    return {
+        "brach_ocp": brach_ocp.__version__,
+        "casadi": casadi.__version__,
+        "ipopt": ipopt_version,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+
+
+def summary_text(rows: list[dict[str, Any]]) -> str:
+    """CSV text of summary rows (floats exact; missing cells empty)."""
+    present = {key for row in rows for key in row}
+    columns = [
+        c for c in (*SUMMARY_COLUMNS, *TRAILING_COLUMNS) if c in present or c in SUMMARY_COLUMNS
+    ]
+    for row in rows:
+        columns += [key for key in row if key not in columns]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n", restval="")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: repr(float(v)) if isinstance(v, float) else v for k, v in row.items()})
+    return buffer.getvalue()
+
+
+def summary_rows(text: str) -> list[dict[str, Any]]:
+    """Rows of the CSV text of a summary, with numbers and flags typed back."""
+    return [_typed(row) for row in csv.DictReader(io.StringIO(text))]
+
+
+def _typed(row: dict[str, str]) -> dict[str, Any]:
+    typed: dict[str, Any] = {}
+    for key, text in row.items():
+        if key in ("success", "warm_start"):
+            typed[key] = text == "True"
+        elif key == "iterations":
+            typed[key] = int(text) if text else 0
+        elif key in _FLOAT or "_vs_" in key:
+            typed[key] = float(text) if text else math.nan
+        else:
+            typed[key] = text
+    return typed
