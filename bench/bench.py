@@ -1,7 +1,8 @@
 """Benchmarks of brach-ocp: prints a table of measured figures against their targets.
 
 Run: ``python bench/bench.py [section ...]`` with sections ``peer``, ``peers``, ``scaling``,
-``direct``, ``indirect``, ``spline``, ``cli``, ``sweep``, ``robust``, ``memory`` (default: all).
+``direct``, ``indirect``, ``spline``, ``cli``, ``sweep``, ``robust``, ``memory`` (default: all;
+several run one after the other, each in a fresh process).
 Timings are wall-clock on this machine unless a section says CPU time. The "bar" column is the
 target the README's "Benchmarks" table gives for each figure.
 """
@@ -460,11 +461,27 @@ SECTIONS = {
 
 
 def main(names: list[str]) -> None:
-    """Run the chosen sections (all by default)."""
-    print(f"{'figure':<58} {'value':>12} {'unit':<8} bar")
-    for name in names or list(SECTIONS):
-        SECTIONS[name]()
+    """Run the chosen sections (all by default), each in a fresh process of its own when there
+    are several: one section's caches, pools and threads then do not bias the next's timings.
+    """
+    if "-h" in names or "--help" in names:
+        print(f"usage: python bench/bench.py [{' | '.join(SECTIONS)}] ...")
+        raise SystemExit(0)
+    unknown = [name for name in names if name not in SECTIONS]
+    if unknown:
+        print(f"bench.py: unknown section {unknown[0]!r}; allowed: {', '.join(SECTIONS)}")
+        raise SystemExit(2)
+    chosen = names or list(SECTIONS)
+    print(f"{'figure':<58} {'value':>12} {'unit':<8} bar", flush=True)
+    if len(chosen) == 1:
+        SECTIONS[chosen[0]]()
+        return
+    for name in chosen:
+        subprocess.run([sys.executable, __file__, "--section", name], check=True)
 
 
 if __name__ == "__main__":  # the process pool of run_study needs this guard
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["--section"]:
+        SECTIONS[sys.argv[2]]()
+    else:
+        main(sys.argv[1:])
