@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import gc
+import weakref
+
 import pytest
 
 import brach_ocp as bo
 from brach_ocp import cache
-from brach_ocp.methods.collocation_nlp import collocation_transcription
+from brach_ocp.methods.collocation_nlp import Grid, collocation_transcription
 
 MB = 2**20
 
@@ -99,3 +102,22 @@ def test_the_budget_comes_from_the_environment(monkeypatch):
         monkeypatch.setenv(cache.BUDGET_VARIABLE, bad)
         with pytest.raises(ValueError, match=f"expected e.g. 512, got '{bad}'"):
             cache._budget_from_environment()
+
+
+def test_an_evicted_transcription_is_freed_at_once_not_by_the_cycle_collector():
+    """The solvers refer weakly to the transcription that holds them: with the cyclic garbage
+    collector off, dropping the cache frees a solved transcription (and CasADi's memory) at
+    once."""
+    problem = bo.Problem.paper()
+    transcription = collocation_transcription(
+        problem.time_model, Grid("graph", 10, 3, "legendre", 1e-10, 500)
+    )
+    assert transcription.solve(problem, "collocation", None).success
+    stored = weakref.ref(transcription)
+    del transcription
+    gc.disable()
+    try:
+        cache.clear()
+        assert stored() is None
+    finally:
+        gc.enable()

@@ -4,6 +4,7 @@ warm solvers of one NLP built on first use, warm starts, and one verdict per Ipo
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,7 +107,11 @@ class Solvers:
     ladder never builds the warm ones, which halves its build time (docs/aircraft.md §1).
 
     Every direct transcription holds one. Their memory, and that of Ipopt's first run (when
-    Ipopt and its linear solver allocate), is charged to the cached ``owner``.
+    Ipopt and its linear solver allocate), is charged to the cached ``owner``, which holds the
+    solvers. They keep only a weak reference to it: a cycle would keep an evicted transcription
+    and its solvers alive until the cyclic garbage collector ran, which CasADi's memory,
+    invisible to it, does not prompt (200 random problems then peaked at 1.5 GB instead of
+    0.65 GB, ``bench.py memory``).
     """
 
     def __init__(
@@ -120,7 +125,7 @@ class Solvers:
         owner: object = None,
     ) -> None:
         self._name, self._nlp, self._tol, self._max_iter = name, nlp, tol, max_iter
-        self._owner = owner
+        self._owner = (lambda: None) if owner is None else weakref.ref(owner)
         self._options, self._warm_options = options or {}, warm_options or {}
         self._built: dict[str, ca.Function] = {}
         self._run: set[str] = set()
@@ -129,7 +134,7 @@ class Solvers:
         if start not in self._built:
             options = ipopt_options(self._tol, self._max_iter, start != COLD) | self._options
             options |= self._warm_options if start != COLD else {}
-            with charged(self._owner):
+            with charged(self._owner()):
                 self._built[start] = ca.nlpsol(f"{self._name}_{start}", "ipopt", self._nlp, options)
         return self._built[start]
 
@@ -141,7 +146,7 @@ class Solvers:
             result = call_ipopt(solver, arguments, start != COLD)
         else:
             self._run.add(start)
-            with charged(self._owner):
+            with charged(self._owner()):
                 result = call_ipopt(solver, arguments, start != COLD)
         result.stats["start"] = start
         return result
