@@ -113,7 +113,7 @@ def brach_ocp_time() -> float:
 
 
 PEERS = (
-    ("brach-ocp", "-e .", ("brach_ocp",), brach_ocp_time),
+    ("brach-ocp", "-e .", ("brach_ocp", "brach_ocp.api"), brach_ocp_time),  # api: lazy import
     ("rockit", "rockit-meco", ("rockit",), rockit_time),
     ("dymos", "dymos", ("dymos", "openmdao.api", "dymos.examples.brachistochrone"), dymos_time),
 )
