@@ -8,22 +8,14 @@ relative excess over the paper's time.
 
 from __future__ import annotations
 
+from paper_cases import paper_cases  # next to this script
+
 import brach_ocp as bo
 from brach_ocp.aircraft.limit import paper_limit_problem
 from brach_ocp.methods.ocp_api import solve_ocp
 
 #: The paper's cases (configs/paper.yaml).
-CASES = (
-    ("constant", 1.0),
-    ("constant", 2.0),
-    ("constant", 5.0),
-    ("linear", 0.005),
-    ("linear", 0.01),
-    ("linear", 0.025),
-    ("quadratic", 2.5e-5),
-    ("quadratic", 5e-5),
-    ("quadratic", 1.25e-4),
-)
+CASES = paper_cases()
 #: Bounds of the lift coefficient, the table's columns.
 CL_MAX = (0.1, 0.25, 0.5, 1.0, 2.0)
 

@@ -65,6 +65,7 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from paper_cases import paper_cases  # next to this script
 
 Record = dict[str, Any]
 Run = tuple[str, str, dict[str, Any]]
@@ -75,17 +76,7 @@ FLAG = 1e-10
 SCRIPT = Path(__file__).resolve()
 SUB_COMMANDS = ("run", "compare", "chain")
 
-PAPER = [
-    ("constant", 1.0),
-    ("constant", 2.0),
-    ("constant", 5.0),
-    ("linear", 0.005),
-    ("linear", 0.01),
-    ("linear", 0.025),
-    ("quadratic", 2.5e-5),
-    ("quadratic", 5e-5),
-    ("quadratic", 1.25e-4),
-]
+PAPER = paper_cases()
 QUANTS = [
     "final_time",
     "lowest_x",

@@ -31,6 +31,7 @@ from brach_ocp.methods.direct import (
     fixed_node_bounds,
     lagrange_matrix,
     multiplier_from_costate,
+    packed_box,
     resimulation_error,
 )
 from brach_ocp.methods.interval_derivatives import (
@@ -171,16 +172,8 @@ class CollocationTranscription(DirectTranscription):
 
     def _packed_bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         b = fixed_node_bounds(self.form, problem, self.grid.intervals)
-        sides = [
-            {
-                "nodes": b["nodes"][side],
-                "inner": b["states"][side],
-                "controls": b["controls"][side],
-                "duration": b["duration"][side],
-            }
-            for side in (0, 1)
-        ]
-        return self.variables.pack(sides[0]), self.variables.pack(sides[1])
+        box = {"nodes": b["nodes"], "inner": b["states"]}
+        return packed_box(self.variables, box | {k: b[k] for k in ("controls", "duration")})
 
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
         """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid

@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, Solvers, ipopt_verdict, matching_start
+from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form
 from brach_ocp.model.problem import Problem
@@ -176,6 +177,11 @@ def fixed_node_bounds(form: Form, problem: Problem, intervals: int) -> dict[str,
         "controls": tuple(b["control"]),
         "duration": tuple(b["duration"]),
     }
+
+
+def packed_box(layout: Layout, box: dict[str, tuple]) -> tuple[np.ndarray, np.ndarray]:
+    """The lower and upper bound vectors of ``layout`` from each block's ``(lower, upper)``."""
+    return tuple(layout.pack({name: pair[side] for name, pair in box.items()}) for side in (0, 1))
 
 
 def resimulation_error(form: Form, problem: Problem, cost: float, end, resimulated_cost) -> float:

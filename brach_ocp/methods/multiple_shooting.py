@@ -30,6 +30,7 @@ from brach_ocp.methods.direct import (
     check_direct_result,
     fixed_node_bounds,
     multiplier_from_costate,
+    packed_box,
     resimulation_error,
 )
 from brach_ocp.methods.integration import rk4
@@ -197,15 +198,7 @@ class MultipleShootingTranscription(DirectTranscription):
     def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Variable bounds, with the boundary conditions as fixed node values."""
         b = fixed_node_bounds(self.form, problem, self.grid.intervals)
-        sides = [
-            {
-                "nodes": b["nodes"][side],
-                "controls": b["controls"][side],
-                "duration": b["duration"][side],
-            }
-            for side in (0, 1)
-        ]
-        return self.variables.pack(sides[0]), self.variables.pack(sides[1])
+        return packed_box(self.variables, {k: b[k] for k in ("nodes", "controls", "duration")})
 
     def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
         """A start on ``mesh``: the ``coarse`` level interpolated, or the frictionless cycloid

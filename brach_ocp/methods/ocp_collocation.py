@@ -27,14 +27,21 @@ from brach_ocp.methods.collocation_interval import CollocationScheme, interval_f
 from brach_ocp.methods.interval_derivatives import (
     nlp_derivatives,
 )
-from brach_ocp.methods.ipopt import COLD, WARM, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.ipopt import (
+    COLD,
+    WARM,
+    Solvers,
+    failed_nlp,
+    matching_start,
+    warm_or_cold,
+)
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
+    EXACT_BOUNDS,
     Scaling,
     box_bounds,
     lagrange_basis,
     linear_guess,
-    make_solvers,
     refinement,
 )
 from brach_ocp.methods.options import bounded
@@ -144,15 +151,9 @@ class OcpCollocation:
         derivatives = nlp_derivatives(
             (nlp["x"], p), functions.derivatives, (*ends, *arguments), (v, g), THREADS
         )
-        options = derivatives | LINEAR_SOLVER
-        self._solvers = make_solvers(
-            "ocp_collocation",
-            nlp,
-            grid.tol,
-            grid.max_iter,
-            options,
-            WARM_LINEAR_SOLVER,
-            owner=self,
+        options = EXACT_BOUNDS | derivatives | LINEAR_SOLVER
+        self._solvers = Solvers(
+            "ocp_collocation", nlp, grid.tol, grid.max_iter, options, WARM_LINEAR_SOLVER, self
         )
 
     @cached_property

@@ -19,7 +19,6 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.ipopt import Solvers
 from brach_ocp.methods.ladder import refinement_ladder
 from brach_ocp.methods.resimulation import rk4_resimulator
 from brach_ocp.model.ocp import OptimalControlModel
@@ -224,27 +223,12 @@ def resimulate(
     return np.array(ends)[:, -1]
 
 
-#: Ipopt options added to ``ipopt.ipopt_options``: no relaxation of the bounds, so that a
+#: Ipopt options of the direct methods for any model, added to ``ipopt.ipopt_options``
+#: (:class:`~brach_ocp.methods.ipopt.Solvers`): no relaxation of the bounds, so that a
 #: solution lies exactly within them and restarts warm (with relaxed bounds, warm starts of the
 #: climb on fine grids, where ``h >= 0`` is active along the take-off run, needed ~100
 #: iterations or failed Ipopt's restoration).
 EXACT_BOUNDS = {"ipopt.bound_relax_factor": 0.0}
-
-
-def make_solvers(
-    name: str,
-    nlp: dict,
-    tol: float,
-    max_iter: int,
-    options: dict | None = None,
-    warm_options: dict | None = None,
-    owner: object = None,
-) -> Solvers:
-    """The lazily built Ipopt solvers (:class:`~brach_ocp.methods.ipopt.Solvers`) of one NLP
-    of an :class:`OcpProblem`: :data:`EXACT_BOUNDS` and the transcription's own nlpsol
-    ``options`` (all solvers) and ``warm_options`` (the warm ones); their memory is charged to
-    the cached ``owner``."""
-    return Solvers(name, nlp, tol, max_iter, EXACT_BOUNDS | (options or {}), warm_options, owner)
 
 
 def end_miss(problem: OcpProblem, simulated: np.ndarray, transcribed: np.ndarray) -> dict:

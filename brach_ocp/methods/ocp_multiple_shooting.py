@@ -27,14 +27,21 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.integration import rk4
-from brach_ocp.methods.ipopt import COLD, WARM, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.ipopt import (
+    COLD,
+    WARM,
+    Solvers,
+    failed_nlp,
+    matching_start,
+    warm_or_cold,
+)
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
+    EXACT_BOUNDS,
     Scaling,
     box_bounds,
     lagrange_basis,
     linear_guess,
-    make_solvers,
     refinement,
 )
 from brach_ocp.methods.options import bounded
@@ -130,7 +137,9 @@ class OcpMultipleShooting:
         if path_constraints:
             g.add_expression("path", self._path(nodes, controls, duration, p))
         nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        self._solvers = make_solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, owner=self)
+        self._solvers = Solvers(
+            "ocp_shooting", nlp, grid.tol, grid.max_iter, EXACT_BOUNDS, owner=self
+        )
 
     def _physical(self, zeta, coefficients, s, p):
         """Physical state and control at local time ``s`` of an interval."""
