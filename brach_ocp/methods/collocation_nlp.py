@@ -43,7 +43,7 @@ from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart
+from brach_ocp.solution import Solution, WarmStart
 
 
 @dataclass(frozen=True)
@@ -224,11 +224,10 @@ class CollocationTranscription(DirectTranscription):
             return failed_nlp(problem, method, result)
         blocks = self.variables.unpack(result.w)
         free_speeds = np.concatenate([blocks["nodes"][-1, 1:], blocks["inner"][-1]])
-        status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
         check = self.verify(problem, result, mesh)
-        if status is Status.SOLVED and not check["lowest_speed"] > 0:
-            status = Status.VERIFICATION_FAILED
-            message = "re-simulating the solved control, the speed reaches zero on the path"
+        status, message = check_direct_result(
+            self.form, result, free_speeds, blocks["controls"], check["lowest_speed"]
+        )
         tau, states, controls = self._sorted_points(blocks, mesh)
         samples = self._samples(problem, blocks, mesh, tau, states, controls)
         samples["lam"] = self._multiplier(problem, result, samples["v"], mesh)

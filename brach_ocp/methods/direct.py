@@ -9,7 +9,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, Solvers, ipopt_verdict, matching_start
+from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, Solvers, matching_start
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form
@@ -127,16 +127,16 @@ class DirectTranscription:
 
 
 def check_direct_result(
-    form: Form, result: NlpResult, speeds: np.ndarray, controls
+    form: Form, result: NlpResult, speeds: np.ndarray, controls, resimulated_lowest: float
 ) -> tuple[Status, str]:
-    """Status of a direct solve: Ipopt's verdict (:func:`ipopt_verdict`), then the speed and
-    slope bounds.
+    """Status of a direct solve that Ipopt solved (a failed one is
+    :func:`~brach_ocp.methods.ipopt.failed_nlp`): the speed and slope bounds, then the least
+    speed of the re-simulation.
 
     A solve that leans on the speed floor (``v -> 0``) or, in the graph form, on the slope
-    limit (a vertical tangent) is not a solution of the original problem.
+    limit (a vertical tangent) is not a solution of the original problem; nor is one whose
+    control, re-simulated, brings the speed to zero (``resimulated_lowest``, scaled).
     """
-    if not result.stats["solver_success"]:
-        return ipopt_verdict(result.stats["return_status"])
     if np.min(speeds) <= MIN_SCALED_SPEED * (1 + ACTIVE_MARGIN):
         return Status.SPEED_LIMIT, (
             "the speed reaches its floor v -> 0 on the path: the drag is too strong or the "
@@ -146,6 +146,10 @@ def check_direct_result(
         return Status.VERTICAL_TANGENT, (
             "the path needs a vertical tangent, which the graph form y(x) cannot represent; "
             "use form='time'"
+        )
+    if not resimulated_lowest > 0:
+        return Status.VERIFICATION_FAILED, (
+            "re-simulating the solved control, the speed reaches zero on the path"
         )
     return Status.SOLVED, f"Ipopt: {result.stats['return_status']}"
 

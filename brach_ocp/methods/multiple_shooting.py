@@ -42,7 +42,7 @@ from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart
+from brach_ocp.solution import Solution, WarmStart
 
 
 @dataclass(frozen=True)
@@ -267,11 +267,10 @@ class MultipleShootingTranscription(DirectTranscription):
             return failed_nlp(problem, method, result)
         blocks = self.variables.unpack(result.w)
         free_speeds = blocks["nodes"][-1, 1:]  # the fixed initial speed may be v0 = 0
-        status, message = check_direct_result(self.form, result, free_speeds, blocks["controls"])
         estimate, lowest = self.error_estimate(problem, result, mesh)
-        if status is Status.SOLVED and not lowest > 0:
-            status = Status.VERIFICATION_FAILED
-            message = "re-simulating the solved control, the speed reaches zero on the path"
+        status, message = check_direct_result(
+            self.form, result, free_speeds, blocks["controls"], lowest
+        )
         samples = self._samples(problem, blocks, mesh)
         samples["lam"] = self._multiplier(problem, result, samples["v"])
         grid = self.grid
