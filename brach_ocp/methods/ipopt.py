@@ -18,8 +18,13 @@ from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 
 def ipopt_options(tol: float, max_iter: int, warm: bool) -> dict[str, Any]:
-    """Quiet Ipopt options; the warm variant starts from given primal and dual values."""
+    """Quiet Ipopt options; the warm variant starts from given primal and dual values.
+
+    No multipliers of the NLP parameters (``calc_lam_p``): nothing uses them, and computing
+    them after each solve was 2-3 % of a warm collocation solve.
+    """
     options: dict[str, Any] = {
+        "calc_lam_p": False,
         "ipopt.tol": tol,
         "ipopt.max_iter": max_iter,
         "ipopt.print_level": 0,
