@@ -1,6 +1,6 @@
 """The ``brach-ocp`` program: Ctrl-C and SIGTERM handled from the first instant.
 
-Importing the command line loads CasADi, NumPy and Matplotlib (about half a second). Before
+Importing the command line loads CasADi and NumPy (about half a second). Before
 that, with the standard library only, SIGINT and SIGTERM are given a handler that only records
 the signal: an exception raised in the middle of an import can leave modules half initialised
 or be swallowed by the code being imported. Once the import is done, a recorded signal ends

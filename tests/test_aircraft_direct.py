@@ -7,7 +7,7 @@ Tolerances, each with its provenance:
   (Hermite-Simpson, N = 100-400) gave 320.70 s. Two coarse levels (40 and 80 intervals) are
   within 0.01 s of it, so 0.05 s leaves room without hiding a model error (dymos' 321 s
   differs by 0.3 s).
-* The climb's coarse ladder accepts ``verify_tol = 1e-5`` (scaled end-state miss of the CVODES
+* The climb's coarse ladder accepts ``verify_tol = 1e-5`` (scaled end-state miss of the RK4
   re-simulation): on 80 intervals the miss is 2.4e-6 (0.02 m in range over 115 km); the
   default 1e-6 is met from 160 intervals on.
 * ``PUBLISHED = 321 s`` within 1 %: dymos' published result; GPOPS/PSOPT quote 321-325 s for

@@ -14,9 +14,7 @@ from brach_ocp.methods.collocation_nlp import (
     Grid,
     collocation_transcription,
 )
-from brach_ocp.methods.direct import (
-    DirectOptions,
-)
+from brach_ocp.methods.direct import DirectOptions
 from brach_ocp.methods.ladder import level_mesh, refinement_ladder
 from brach_ocp.methods.options import bounded
 from brach_ocp.model.problem import Problem

@@ -1,6 +1,6 @@
 """One collocation interval, built once and differentiated once for every mesh (its width is an
 input): the scheme of the collocation polynomial, and the interval's SX functions for the
-glide's forms (:mod:`~brach_ocp.methods.collocation`) and for any model
+glide's forms (:mod:`~brach_ocp.methods.collocation_nlp`) and for any model
 (:mod:`~brach_ocp.methods.ocp_collocation`), with their derivatives
 (:mod:`~brach_ocp.methods.interval_derivatives`).
 """
@@ -113,7 +113,7 @@ class IntervalFunctions:
     ----------
     constraints : IntervalFunction
         ``(ζ_k, ζ_{k+1}, inner, U, Θ, p, τ_k, h_k) -> (defects, continuity, path)`` in scaled
-        variables (module docstring).
+        variables (docs/model.md §9, :mod:`~brach_ocp.methods.ocp_collocation`).
     cost : IntervalFunction
         ``(inner, U, Θ, p, τ_k, h_k) -> ∫ L dt / t_ref`` over the interval (Gauss quadrature).
     derivatives : IntervalDerivatives

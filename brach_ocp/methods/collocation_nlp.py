@@ -34,9 +34,7 @@ from brach_ocp.methods.direct import (
     packed_box,
     resimulation_error,
 )
-from brach_ocp.methods.interval_derivatives import (
-    nlp_derivatives,
-)
+from brach_ocp.methods.interval_derivatives import nlp_derivatives
 from brach_ocp.methods.ipopt import failed_nlp
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.resimulation import interval_resimulator

@@ -34,9 +34,10 @@ class DirectOptions:
     max_iter : int
         Ipopt iteration limit.
     accuracy : float
-        Relative tolerance on the final time, met by :func:`refinement_ladder`: the estimate
-        is the larger of the re-simulation mismatch and the change from the coarser level
-        (``0`` accepts the first grid).
+        Relative tolerance on the final time, met by
+        :func:`~brach_ocp.methods.ladder.refinement_ladder`: the estimate is the larger of the
+        re-simulation mismatch and the change from the coarser level (``0`` accepts the first
+        grid).
     max_intervals : int
         Finest grid the refinement may use (at least twice ``intervals``).
     """

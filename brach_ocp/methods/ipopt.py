@@ -192,7 +192,8 @@ def failed_nlp(problem: Problem | OcpProblem, method: str, result: NlpResult) ->
 
 def ipopt_verdict(return_status: str) -> tuple[Status, str]:
     """The status of an unsuccessful Ipopt return: the iteration or time limit is
-    ``NOT_CONVERGED``, every other verdict ``SOLVER_FAILED`` (:data:`STATUS_MEANINGS`)."""
+    ``NOT_CONVERGED``, every other verdict ``SOLVER_FAILED``
+    (:data:`~brach_ocp.solution.STATUS_MEANINGS`)."""
     limited = return_status.startswith("Maximum_")  # iterations, CPU or wall time
     status = Status.NOT_CONVERGED if limited else Status.SOLVER_FAILED
     return status, f"Ipopt failed: {return_status}"

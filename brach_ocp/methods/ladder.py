@@ -133,7 +133,8 @@ def refinement_ladder(
         intervals *= 2
     if best is None:
         return _with_attempts(_most_telling(failed, attempts), attempts)
-    return _with_attempts(_not_converged(best, options.accuracy, finest), attempts)
+    tried = max(attempt["intervals"] for attempt in attempts)
+    return _with_attempts(_not_converged(best, options.accuracy, tried), attempts)
 
 
 def _rank(solution: Solution) -> tuple[bool, float]:
@@ -149,19 +150,19 @@ def _estimate(solution: Solution) -> float:
     return math.inf if math.isnan(estimate) else estimate
 
 
-def _not_converged(best: Solution, accuracy: float, finest: int) -> Solution:
-    """``best`` marked ``NOT_CONVERGED``, saying why."""
+def _not_converged(best: Solution, accuracy: float, tried: int) -> Solution:
+    """``best`` marked ``NOT_CONVERGED``, saying why (``tried``: the finest mesh tried)."""
     best.status = Status.NOT_CONVERGED
     if "coarser" in best.extras:
         best.message = (
             f"final-time error estimate {best.stats['error_estimate']:.2e} exceeds accuracy "
-            f"{accuracy:.1e} on the finest mesh tried ({best.stats['intervals']} "
-            "intervals)"
+            f"{accuracy:.1e}: the best level has {best.stats['intervals']} intervals, the "
+            f"finest tried {tried}"
         )
     else:
         best.message = (
             f"no second mesh level solved to estimate the error against accuracy "
-            f"{accuracy:.1e} (finest mesh allowed: {finest} intervals)"
+            f"{accuracy:.1e} (finest mesh tried: {tried} intervals)"
         )
     return best
 

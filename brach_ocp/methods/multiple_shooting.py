@@ -1,12 +1,13 @@
-"""Direct multiple shooting of either form: one CasADi integrator per interval, solved by Ipopt.
+"""Direct multiple shooting of either form: RK4 (or CVODES) on every interval, solved by Ipopt.
 
 The scaled interval ``τ ∈ [0, 1]`` is cut into ``N`` intervals of widths ``h_k`` (an NLP
 parameter, uniform on the first level). On interval ``k`` the states start from the node value
-``X_k`` and are integrated over the interval-local time ``s = (τ - τ_k) / h_k ∈ [0, 1]`` (the DAE
-time ``t``), with the control either constant or linear
-between its values at the nodes; the running cost (the flight-time integrand (16), scaled) is
-the integrator's quadrature. Continuity ``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its
-multipliers estimate the costates (docs/model.md §5: ``p_v = -λ v``).
+``X_k`` and are integrated over the interval-local time ``s = (τ - τ_k) / h_k ∈ [0, 1]``
+(:func:`~brach_ocp.methods.integration.rk4`, or CasADi's CVODES), with the control either
+constant or linear between its values at the nodes; the running cost (the flight-time
+integrand (16), scaled) is integrated with them as a quadrature. Continuity
+``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its multipliers estimate the costates
+(docs/model.md §5: ``p_v = -λ v``).
 
 The solved control is re-simulated from the initial state (:mod:`resimulation`) to verify the
 path (``v > 0`` everywhere) and estimate the final-time error; the grid is doubled until the

@@ -113,7 +113,7 @@ def solve_ocp(
     Solution
         ``samples`` with ``t``, the states, the controls and ``lambda_<state>``; ``stats``
         with ``iterations``, ``wall_time``, ``return_status``, ``intervals``,
-        ``error_estimate`` and ``levels``.
+        ``error_estimate`` and ``attempts`` (one record per level tried).
     """
     if not isinstance(problem, OcpProblem):
         raise ValueError(f"problem: expected an OcpProblem, got {type(problem).__name__}")

@@ -24,9 +24,7 @@ import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation_interval import CollocationScheme, interval_functions
-from brach_ocp.methods.interval_derivatives import (
-    nlp_derivatives,
-)
+from brach_ocp.methods.interval_derivatives import nlp_derivatives
 from brach_ocp.methods.ipopt import (
     COLD,
     WARM,

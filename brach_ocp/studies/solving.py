@@ -49,10 +49,10 @@ Emit = Callable[[Outcome], bool]
 
 
 def pack_warm(solution: Solution) -> bytes:
-    """A solution as bytes for a warm start elsewhere; the problem travels as its fields.
-
-    Extras that cannot be pickled are left out (in every execution mode alike).
-    """
+    """A solution as bytes for a warm start stored in the results folder or sent to a Dask
+    worker; the problem travels as its fields. Every method's solution pickles whole (a test
+    checks it), so a stored start is the same start that serial and pool runs pass on in
+    memory."""
     problem = solution.problem
     fields = {
         **{k: getattr(problem, k) for k in GLIDE_PARAMETERS},
@@ -60,11 +60,7 @@ def pack_warm(solution: Solution) -> bytes:
     }
     state = copy.copy(solution)
     state.problem = None
-    try:
-        return pickle.dumps((fields, state), protocol=pickle.HIGHEST_PROTOCOL)
-    except Exception:
-        state.extras = {k: v for k, v in state.extras.items() if _picklable(v)}
-        return pickle.dumps((fields, state), protocol=pickle.HIGHEST_PROTOCOL)
+    return pickle.dumps((fields, state), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def unpack_warm(data: bytes) -> Solution:
@@ -72,14 +68,6 @@ def unpack_warm(data: bytes) -> Solution:
     fields, state = pickle.loads(data)
     state.problem = Problem(**fields)
     return state
-
-
-def _picklable(value: Any) -> bool:
-    try:
-        pickle.dumps(value)
-    except Exception:
-        return False
-    return True
 
 
 def solve_case(case: Case, previous: bytes | Outcome | None = None) -> Outcome:

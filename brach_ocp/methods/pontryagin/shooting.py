@@ -280,14 +280,15 @@ def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
         return Status.NOT_CONVERGED, f"residual {residual:.3g} above {limit:.3g}"
     if checks.get("min_v", 1.0) <= 0:
         return Status.SPEED_LIMIT, "the speed reaches v <= 0 on the path"
-    measured = {"∂H/∂u": checks["H_u"]}
+    measured = {"∂H/∂u": (checks["H_u"], HAMILTONIAN_TOL)}
     if "H" in checks:
-        measured["|H|"] = checks["H"]
-    measured |= {f"the drift of lambda_{k}": d for k, d in checks["costate_drift"].items()}
-    for what, value in measured.items():
-        if not value <= HAMILTONIAN_TOL:
+        measured["|H|"] = (checks["H"], HAMILTONIAN_TOL)
+    drifts = checks["costate_drift"].items()
+    measured |= {f"the drift of lambda_{k}": (d, COSTATE_DRIFT_TOL) for k, d in drifts}
+    for what, (value, tolerance) in measured.items():
+        if not value <= tolerance:
             return Status.VERIFICATION_FAILED, (
-                f"{what} reaches {value:.1e} on the path, more than {HAMILTONIAN_TOL:.0e}: "
+                f"{what} reaches {value:.1e} on the path, more than {tolerance:.0e}: "
                 "the path is not an extremal"
             )
     if checks["violations"]:
@@ -295,7 +296,7 @@ def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
             f"{', '.join(checks['violations'])}: the method assumes inactive bounds and "
             "path constraints, so this extremal does not solve the problem"
         )
-    worst = max(measured.values())
+    worst = max(value for value, _ in measured.values())
     return Status.SOLVED, f"residual {residual:.2e}, first integrals within {worst:.1e}"
 
 
