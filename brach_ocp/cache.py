@@ -59,14 +59,23 @@ class _MallInfo2(ctypes.Structure):
     ]
 
 
-def _mallinfo2() -> Callable[[], int] | None:
-    """Bytes in use by glibc's ``malloc`` (small blocks and mapped ones), if available."""
+def _libc() -> ctypes.CDLL | None:
+    """glibc on Linux (loaded once: ``find_library`` runs ``ldconfig``), else None."""
     if not sys.platform.startswith("linux"):
         return None
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        function = libc.mallinfo2
-    except (OSError, AttributeError):
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+    except OSError:
+        return None
+
+
+_LIBC = _libc()
+
+
+def _mallinfo2() -> Callable[[], int] | None:
+    """Bytes in use by glibc's ``malloc`` (small blocks and mapped ones), if available."""
+    function = getattr(_LIBC, "mallinfo2", None)
+    if function is None:
         return None
     function.restype = _MallInfo2
 
@@ -91,14 +100,13 @@ def _resident() -> int:
 
 def _malloc_trim() -> Callable[[], None]:
     """glibc's ``malloc_trim(0)`` (give freed heap back to the system), else a no-op."""
-    try:
-        trim = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
-    except (OSError, AttributeError):
+    trim = getattr(_LIBC, "malloc_trim", None)
+    if trim is None:
         return lambda: None
     return lambda: trim(0) and None
 
 
-_trim = _malloc_trim() if sys.platform.startswith("linux") else (lambda: None)
+_trim = _malloc_trim()
 
 #: The memory measure used to charge entries, in bytes.
 heap_bytes: Callable[[], int] = _mallinfo2() or _resident

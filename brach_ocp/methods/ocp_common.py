@@ -18,9 +18,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.ladder import refinement_ladder
-from brach_ocp.methods.resimulation import rk4_resimulator
+from brach_ocp.methods.resimulation import chained_model_resimulator
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, Status
@@ -161,38 +160,6 @@ def lagrange_basis(roots: tuple[float, ...], s: Any) -> list:
     return basis
 
 
-#: RK4 sub-steps per interval of the verification. On the climb the end-state miss is 6.0e-8
-#: at 320 intervals and 2.402e-6 at 80, where CVODES at tolerances 1e-12 / 1e-11 gave 5.2e-8
-#: and 2.396e-6: the integration error stays below 1e-8, far under ``verify_tol``.
-RESIMULATION_SUBSTEPS = 16
-
-
-@bounded_cache
-def interval_resimulator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
-    """One interval by :func:`~brach_ocp.methods.resimulation.rk4_resimulator`:
-    ``(X = ζ, U, t0, dt, p, offset, scale) -> (X_end, J, lowest)``.
-
-    ``U`` (``n_u × d``, column-major) are the control values at ``roots`` of the interval's
-    local time ``s ∈ [0, 1]``; ``dζ/ds = Δt f(t0 + Δt s, offset + scale ζ, u, p) / scale``.
-    """
-    nz = len(model.states)
-    data = {
-        "t0": ca.SX.sym("t0"),
-        "dt": ca.SX.sym("dt"),
-        "p": model.parameters.symbol("p"),
-        "offset": ca.SX.sym("offset", nz),
-        "scale": ca.SX.sym("scale", nz),
-    }
-
-    def rates(zeta, u, s):
-        time, state = data["t0"] + data["dt"] * s, data["offset"] + data["scale"] * zeta
-        f, _ = model.dynamics(time, state, u, data["p"])
-        return data["dt"] * f / data["scale"], 0
-
-    name = f"resimulate_{model.name}"
-    return rk4_resimulator(name, nz, len(model.controls), roots, data, rates, RESIMULATION_SUBSTEPS)
-
-
 def resimulate(
     problem: OcpProblem,
     roots: tuple[float, ...],
@@ -210,7 +177,7 @@ def resimulate(
     intervals = controls.shape[0]
     dt = duration / intervals
     values = np.column_stack([controls[k].ravel(order="F") for k in range(intervals)])
-    chained = interval_resimulator(model, roots).mapaccum(intervals)
+    chained = chained_model_resimulator(model, roots, intervals)
     ends, _, _ = chained(
         np.asarray(first, dtype=float),
         values,

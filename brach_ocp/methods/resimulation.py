@@ -18,6 +18,7 @@ from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.methods.integration import rk4
 from brach_ocp.model.forms import FORMS, Form
+from brach_ocp.model.ocp import OptimalControlModel
 
 #: RK4 sub-steps per collocation interval.
 SUBSTEPS = 8
@@ -97,3 +98,45 @@ def rk4_resimulator(
         ["X", "U", *data],
         ["X_end", "J", "lowest"],
     )
+
+
+#: RK4 sub-steps per interval of the verification of any model. On the climb the end-state
+#: miss is 6.0e-8 at 320 intervals and 2.402e-6 at 80, where CVODES at tolerances 1e-12 /
+#: 1e-11 gave 5.2e-8 and 2.396e-6: the integration error stays below 1e-8, far under
+#: ``verify_tol``.
+MODEL_SUBSTEPS = 16
+
+
+@bounded_cache
+def model_interval_resimulator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
+    """One interval of any model by :func:`rk4_resimulator`:
+    ``(X = ζ, U, t0, dt, p, offset, scale) -> (X_end, J, lowest)``.
+
+    ``U`` (``n_u × d``, column-major) are the control values at ``roots`` of the interval's
+    local time ``s ∈ [0, 1]``; ``dζ/ds = Δt f(t0 + Δt s, offset + scale ζ, u, p) / scale``.
+    """
+    nz = len(model.states)
+    data = {
+        "t0": ca.SX.sym("t0"),
+        "dt": ca.SX.sym("dt"),
+        "p": model.parameters.symbol("p"),
+        "offset": ca.SX.sym("offset", nz),
+        "scale": ca.SX.sym("scale", nz),
+    }
+
+    def rates(zeta, u, s):
+        time, state = data["t0"] + data["dt"] * s, data["offset"] + data["scale"] * zeta
+        f, _ = model.dynamics(time, state, u, data["p"])
+        return data["dt"] * f / data["scale"], 0
+
+    name = f"resimulate_{model.name}"
+    return rk4_resimulator(name, nz, len(model.controls), roots, data, rates, MODEL_SUBSTEPS)
+
+
+@bounded_cache
+def chained_model_resimulator(
+    model: OptimalControlModel, roots: tuple[float, ...], intervals: int
+) -> ca.Function:
+    """:func:`model_interval_resimulator` over ``intervals`` chained intervals (``mapaccum``),
+    built once per model, roots and number of intervals."""
+    return model_interval_resimulator(model, roots).mapaccum(intervals)

@@ -8,6 +8,7 @@ import json
 import math
 import uuid
 from collections.abc import Sequence
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -145,9 +146,15 @@ def figure_digest(
     cells = sorted([_digest_cell(row.get(key)) for key in DIGEST_FIELDS] for row in shown)
     digest = hashlib.sha256(json.dumps([kind, law, cells, matplotlib.__version__]).encode())
     digest.update(folder.config_yaml.read_bytes())
-    for source in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(source.read_bytes())
+    digest.update(_sources())
     return digest.hexdigest()
+
+
+@cache
+def _sources() -> bytes:
+    """Every module of this package, concatenated in name order (read once per process): a
+    change to any of them redraws the figures."""
+    return b"".join(source.read_bytes() for source in sorted(Path(__file__).parent.glob("*.py")))
 
 
 def _digest_cell(value: Any) -> str:
