@@ -22,11 +22,8 @@ from pathlib import Path
 import numpy as np
 
 import brach_ocp as bo
-from brach_ocp.methods.collocation_nlp import (
-    CollocationTranscription,
-    Grid,
-    collocation_transcription,
-)
+from brach_ocp import cache
+from brach_ocp.methods.collocation_nlp import CollocationTranscription, Grid
 from brach_ocp.model.forms import GraphForm
 from brach_ocp.model.space import random_problem
 from brach_ocp.studies import StudyConfig
@@ -190,7 +187,7 @@ SCALING_BUILDS = 3
 
 def built_and_solved_ms(problem: bo.Problem, intervals: int) -> float:
     """CPU time of a solve on ``intervals`` whose transcription is built anew, in ms."""
-    collocation_transcription.cache_clear()
+    cache.clear()
     return cpu_ms(partial(bo.solve, problem, intervals=intervals, accuracy=0.0))
 
 
@@ -220,12 +217,18 @@ def bench_scaling() -> None:
         row(f"fitted exponent of {label} time in N (20-640)", exponent, "", "<= 1")
 
 
+def fresh_collocation(form: GraphForm) -> CollocationTranscription:
+    """The collocation NLP of ``form`` on :data:`DEFAULT_GRID`, built anew (caches emptied)."""
+    cache.clear()
+    return CollocationTranscription(form, DEFAULT_GRID)
+
+
 def bench_direct() -> None:
     """Collocation: build time, warm-started solve, sweep rate, and the classic benchmark."""
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
     row(
         "collocation build (graph form, 20 intervals)",
-        timed(partial(CollocationTranscription, GraphForm(problem.time_model), DEFAULT_GRID)),
+        timed(partial(fresh_collocation, GraphForm(problem.time_model))),
         "s",
         "<= 0.5",
     )
@@ -449,8 +452,6 @@ def bench_memory() -> None:
     peak should stay below the baseline (after import and a first solve) plus that budget.
     """
     import resource
-
-    from brach_ocp import cache
 
     bo.solve(bo.Problem.paper(), "collocation")
     baseline = cache.resident_bytes() - cache.cache_info().bytes

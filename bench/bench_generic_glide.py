@@ -47,7 +47,7 @@ MODES = {"fixed grid": FIXED, "defaults": {}}
 #: The warm start comes from the solution at ``NEIGHBOUR * c``.
 NEIGHBOUR = 1.05
 #: The generic collocation's ``mu_oracle`` on the glide: the glide's own collocation probes
-#: (``direct.GLIDE_IPOPT``), so a glide routed to the generic pipeline passes it too.
+#: (``direct.GLIDE_MU_ORACLE``), so a glide routed to the generic pipeline passes it too.
 GENERIC_ORACLE = "probing"
 FORMS = ("graph", "time")
 KINDS = ("first", "warm", "cold")

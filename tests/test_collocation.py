@@ -18,6 +18,7 @@ import brach_ocp as bo
 from brach_ocp.methods.collocation_nlp import Grid, collocation_transcription
 from brach_ocp.methods.ladder import SINGLE_GRID_TOL
 from brach_ocp.model.cycloid import solve_cycloid
+from brach_ocp.model.glide_ocp import form_ocp_problem
 
 CYCLOID_TIME_TOL = COLLOCATION_CYCLOID_TIME  # the default grid, relative
 PATH_TOL = COLLOCATION_CYCLOID_PATH  # m: the path within 1 mm
@@ -294,12 +295,13 @@ def test_assembled_derivatives_are_casadis_derivatives_of_the_nlp(form, points):
     problem = bo.Problem.paper(drag="quadratic", c=5e-5)
     grid = Grid(form, 6, 3, points, 1e-10, 100)
     transcription = collocation_transcription(problem.time_model, grid)
-    nlp, solver = transcription._solvers._nlp, transcription._solvers["cold"]
+    solvers = transcription.nlp._solvers
+    nlp, solver = solvers._nlp, solvers["cold"]
     rng = np.random.default_rng(0)
     mesh = rng.uniform(0.5, 1.5, grid.intervals)
     mesh /= mesh.sum()
     noise = 0.01 * rng.standard_normal(transcription.variables.size)
-    x = transcription.initial_guess(problem, mesh, None) + noise
+    x = transcription.nlp.guess(form_ocp_problem(problem, form), None, mesh) + noise
     lam_g = rng.standard_normal(transcription.constraints.size)
     p = np.concatenate([problem.parameters, mesh])
     lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam", lam_g.size)

@@ -1,7 +1,7 @@
 """One collocation interval, built once and differentiated once for every mesh (its width is an
-input): the scheme of the collocation polynomial, and the interval's SX functions for the
-glide's forms (:mod:`~brach_ocp.methods.collocation_nlp`) and for any model
-(:mod:`~brach_ocp.methods.ocp_collocation`), with their derivatives
+input): the scheme of the collocation polynomial, and the interval's SX functions of any
+model (:mod:`~brach_ocp.methods.ocp_collocation`; the glide's forms are models too), with
+their derivatives
 (:mod:`~brach_ocp.methods.interval_derivatives`).
 """
 
@@ -19,7 +19,6 @@ from brach_ocp.methods.interval_derivatives import (
     interval_derivatives,
 )
 from brach_ocp.methods.ocp_common import Scaling
-from brach_ocp.model.forms import FORMS
 from brach_ocp.model.ocp import OptimalControlModel
 
 
@@ -73,53 +72,6 @@ class CollocationScheme:
 
 
 @dataclass(frozen=True)
-class GlideInterval:
-    """The SX functions of one collocation interval of width ``h_k`` (in ``x`` or ``τ``).
-
-    Attributes
-    ----------
-    constraints : IntervalFunction
-        ``(X_k, X_{k+1}, inner, U, T, p, h_k) -> (defects, continuity)``: the dynamics at the
-        collocation points, ``f - Σ_j C_j X_j / h_k``, and ``X_{k+1} - Σ_j D_j X_j``.
-    cost : IntervalFunction
-        ``(inner, U, T, p, h_k) -> h_k Σ_r B_r L_r``, the quadrature of the running cost.
-    derivatives : IntervalDerivatives
-        Those of the constraints and of the cost with respect to ``(X_k, X_{k+1}, inner, U,
-        T)``.
-    """
-
-    constraints: IntervalFunction
-    cost: IntervalFunction
-    derivatives: IntervalDerivatives
-
-
-@bounded_cache
-def glide_interval(
-    form_name: str, model: OptimalControlModel, degree: int, points: str
-) -> GlideInterval:
-    """The interval of the form ``form_name`` of ``model``, built and differentiated once for
-    every mesh and number of intervals (the width is an input)."""
-    form = FORMS[form_name](model)
-    scheme = CollocationScheme.make(degree, points)
-    nz = form.n_states
-    first, last = ca.SX.sym("X0", nz), ca.SX.sym("X1", nz)
-    inner, controls = ca.SX.sym("Xc", nz, degree), ca.SX.sym("U", 1, degree)
-    duration, p, width = ca.SX.sym("T"), form.model.parameters.symbol("p"), ca.SX.sym("h")
-    rates, running = form.dynamics().map(degree)(inner, controls, duration, p)
-    block = ca.horzcat(first, inner)
-    defects = rates - ca.mtimes(block, scheme.derivative[:, 1:]) / width
-    continuity = last - ca.mtimes(block, scheme.end)
-    cost = ca.mtimes(scheme.weights[None, :], running.T) * width
-    inputs = [first, last, ca.vec(inner), ca.vec(controls), duration, p, width]
-    outputs = ca.vertcat(ca.vec(defects), continuity)
-    return GlideInterval(
-        constraints=IntervalFunction.make("glide_interval", inputs, [ca.vec(defects), continuity]),
-        cost=IntervalFunction.make("glide_interval_cost", inputs[2:], [cost]),
-        derivatives=interval_derivatives(inputs, outputs, cost),
-    )
-
-
-@dataclass(frozen=True)
 class IntervalFunctions:
     """The SX functions of one collocation interval of width ``h_k`` in ``τ``, for any mesh.
 
@@ -152,8 +104,8 @@ def interval_functions(
 
     With Radau points the last collocation point is the end node: the continuity row reads
     ``ζ_{k+1} = ζ_{k,d}`` (``D = (0, …, 0, 1)``), the dynamics and path constraints hold at
-    the end node with the interval's last control, and the cost is the Radau quadrature, as
-    in the glide's :func:`glide_interval` (docs/aircraft.md §1).
+    the end node with the interval's last control, and the cost is the Radau quadrature
+    (docs/aircraft.md §1).
 
     Common subexpressions are merged (``ca.cse``) before and after differentiating: the
     model's expressions repeat some (a table evaluated twice), and merging them made the

@@ -6,42 +6,34 @@ the collocation points, are continuous at the nodes, and the cost is the matchin
 Radau quadrature. The boundary conditions (10)/(25) fix the end nodes; the final speed is free.
 The multipliers of the defect constraints estimate the costate ``p_v = -λ v`` of (20).
 
-The NLP is one interval's SX functions
-(:func:`~brach_ocp.methods.collocation_interval.glide_interval`) mapped over the mesh, and
-Ipopt's gradient, Jacobian and Hessian are assembled from the interval's
-(:mod:`~brach_ocp.methods.interval_derivatives`): building it takes time linear in the number
-of intervals.
+The NLP is the collocation of any model (:mod:`~brach_ocp.methods.ocp_collocation`) applied to
+the form's model, as :func:`~brach_ocp.model.glide_ocp.form_ocp_problem` poses the glide
+(docs/model.md §2, §3); this module reads its solution in the glide's terms.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property, partial
-from typing import Any
+from functools import cached_property
 
-import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.collocation_interval import CollocationScheme, GlideInterval, glide_interval
 from brach_ocp.methods.direct import (
-    DirectTranscription,
+    GLIDE_MU_ORACLE,
     check_direct_result,
-    fixed_node_bounds,
     lagrange_matrix,
     multiplier_from_costate,
-    packed_box,
     resimulation_error,
 )
-from brach_ocp.methods.interval_derivatives import nlp_derivatives
 from brach_ocp.methods.ipopt import failed_nlp
-from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.ocp_collocation import CollocationGrid, ocp_collocation
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
+from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, WarmStart
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 
 @dataclass(frozen=True)
@@ -56,20 +48,6 @@ class Grid:
     max_iter: int
 
 
-#: Problems (end points, v0, g) whose packed bounds and guesses a transcription keeps.
-_BOUNDS_CACHE = 64
-
-
-def _kept(store: dict, key: tuple, make: Callable[[], Any]) -> Any:
-    """``store[key]``, made on first use; the store is emptied once it holds
-    :data:`_BOUNDS_CACHE` entries (a sweep over new geometries does not grow it)."""
-    if key not in store:
-        if len(store) >= _BOUNDS_CACHE:
-            store.clear()
-        store[key] = make()
-    return store[key]
-
-
 def _scaled_of_form(solution: Solution | None, form: str) -> bool:
     """Whether ``solution`` is a collocation solution of ``form`` (its scaled samples exist)."""
     return (
@@ -80,44 +58,64 @@ def _scaled_of_form(solution: Solution | None, form: str) -> bool:
     )
 
 
-def _geometry(problem: Problem) -> tuple[float, ...]:
-    """What the bounds and the frictionless guess depend on: end points, ``v0`` and ``g``."""
-    return (problem.x0, problem.y0, problem.x1, problem.y1, problem.v0, problem.g)
+class CollocationTranscription:
+    """The collocation NLP of one form and number of intervals, read in the glide's terms.
 
-
-class CollocationTranscription(DirectTranscription):
-    """The collocation NLP of one form and number of intervals.
-
-    The NLP parameters are the problem data ``p`` and the interval widths ``mesh`` (summing to
-    one), so one built solver serves every problem and every distribution of its intervals.
+    The NLP is the collocation of any model (:class:`~brach_ocp.methods.ocp_collocation.
+    OcpCollocation`) of the form's model, posed by
+    :func:`~brach_ocp.model.glide_ocp.form_ocp_problem` (the same scaled variables and
+    constraints); its parameters are the problem data and the interval widths, so one built
+    solver serves every problem and every distribution of its intervals. This class adds what
+    the glide reads from a solved NLP: the re-simulation estimate, the speed and slope
+    statuses, the samples on every collocation point and ``λ``.
     """
 
     def __init__(self, form: Form, grid: Grid) -> None:
         self.form, self.grid = form, grid
-        self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-        self._guesses: dict[tuple, np.ndarray] = {}
         n, d = grid.intervals, grid.degree
-        self.scheme = CollocationScheme.make(d, grid.points)
+        self.nlp = ocp_collocation(
+            form.model,
+            (),
+            CollocationGrid(n, d, grid.tol, grid.max_iter, grid.points, GLIDE_MU_ORACLE),
+        )
+        self.scheme, self.variables, self.constraints = (
+            self.nlp.scheme,
+            self.nlp.variables,
+            self.nlp.constraints,
+        )
         self._mapped_dynamics = form.dynamics().map(n * d)
-        self.variables, arguments = mapped_arguments(form, n, d)
-        self._build_nlp(glide_interval(form.name, form.time_model, d, grid.points), arguments)
         resimulator = interval_resimulator(form, self.scheme.tau[1:])
         self._chained, self._local = resimulator.mapaccum(n), resimulator.map(n)
 
-    def _build_nlp(self, interval: GlideInterval, arguments: tuple[ca.MX, ...]) -> None:
-        """The NLP of ``interval`` mapped over the intervals (``arguments``), with Ipopt's
-        derivatives assembled from the interval's (:func:`nlp_derivatives`)."""
-        n, d = self.grid.intervals, self.grid.degree
-        defects, continuity = interval.constraints(arguments, n)
-        self.constraints = Layout(ca.MX)
-        self.constraints.add_expression("collocation", ca.reshape(defects, -1, n * d))
-        self.constraints.add_expression("continuity", continuity)
-        (costs,) = interval.cost(arguments[2:], n)
-        cost = ca.sum2(costs)
-        parameters = ca.vertcat(arguments[-2], arguments[-1].T)
-        symbols, layouts = (self.variables.vector, parameters), (self.variables, self.constraints)
-        derivatives = nlp_derivatives(symbols, interval.derivatives, arguments, layouts)
-        self._finish(cost, parameters, self.grid.tol, self.grid.max_iter, derivatives)
+    @property
+    def key(self) -> tuple:
+        """Identity of the NLP (that of the collocation of the form's model)."""
+        return self.nlp.key
+
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this NLP, whatever
+        its mesh (a parameter, like ``c``)."""
+        return self.nlp.matching_start(warm)
+
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default): warm from
+        ``warm`` if it came from this NLP, else from a solution of this form (``coarse``, else
+        ``warm``) interpolated, else the cycloid (docs/model.md §6)."""
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        source = next((s for s in (coarse, warm) if _scaled_of_form(s, self.form.name)), None)
+        start = warm if self.matching_start(warm) is not None else None
+        posed = form_ocp_problem(problem, self.form.name)
+        result, mesh = self.nlp.run(posed, start, source, mesh)
+        return self._solution(problem, method, result, mesh)
 
     def _resimulation(self, problem: Problem, w: np.ndarray, mesh) -> tuple:
         """Re-simulate the solved control from ``x0``: ``(end state, cost, lowest speed)``."""
@@ -156,53 +154,6 @@ class CollocationTranscription(DirectTranscription):
     def tau_points(self, mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scaled positions of the nodes and of the inner points (interval by interval)."""
         return self.scheme.points(mesh)
-
-    def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds, with the boundary conditions as fixed node values.
-
-        They depend on the end points, ``v0`` and ``g`` only, so a sweep in ``c`` packs them once.
-        """
-        key = _geometry(problem)
-        return _kept(self._bounds, key, lambda: self._packed_bounds(problem))
-
-    def _packed_bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        b = fixed_node_bounds(self.form, problem, self.grid.intervals)
-        box = {"nodes": b["nodes"], "inner": b["states"]}
-        return packed_box(self.variables, box | {k: b[k] for k in ("controls", "duration")})
-
-    def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
-        """A start on ``mesh``: ``coarse`` interpolated if it is of this form, else the cycloid
-        (which depends on the geometry only: packed once per end points and mesh)."""
-        if _scaled_of_form(coarse, self.form.name):
-            scaled = coarse.extras["scaled"]
-
-            def sample(tau):
-                states = np.vstack([np.interp(tau, scaled["tau"], row) for row in scaled["states"]])
-                controls = np.interp(tau, scaled["tau"], scaled["controls"])[None, :]
-                return states, controls, scaled["duration"]
-
-            return self._pack_guess(sample, mesh)
-        key = (_geometry(problem), mesh.tobytes())
-        return _kept(
-            self._guesses, key, lambda: self._pack_guess(partial(self.form.guess, problem), mesh)
-        )
-
-    def _pack_guess(self, sample, mesh: np.ndarray) -> np.ndarray:
-        """The NLP vector of ``sample(τ) -> (states, controls, duration)`` on ``mesh``."""
-        tau_nodes, tau_inner = self.tau_points(mesh)
-        nodes, _, duration = sample(tau_nodes)
-        inner, controls, _ = sample(tau_inner)
-        blocks = {"nodes": nodes, "inner": inner, "controls": controls, "duration": duration}
-        return self.variables.pack(blocks)
-
-    def guess_source(self, coarse: Solution | None, warm: Solution | None) -> Solution | None:
-        """Any collocation solution of this form interpolates: ``coarse``, else ``warm``."""
-        return coarse or warm
-
-    @property
-    def key(self) -> tuple:
-        """Identity of this transcription (form, model and grid)."""
-        return ("collocation", self.form.name, self.form.time_model, self.grid)
 
     def verify(self, problem: Problem, result, mesh) -> dict:
         """Re-simulate the solved control: error estimate and lowest speed.
@@ -247,7 +198,7 @@ class CollocationTranscription(DirectTranscription):
                 "scaled": {
                     "tau": tau,
                     "states": states,
-                    "controls": controls,
+                    "controls": controls[None, :],
                     "duration": float(blocks["duration"][0, 0]),
                 },
             },
@@ -317,31 +268,12 @@ class CollocationTranscription(DirectTranscription):
         duals = self.constraints.unpack(result.lam_g)
         node_costate = np.concatenate([[np.nan], -duals["continuity"][speed_row]])
         node_costate[0] = -self.variables.unpack(result.lam_w)["nodes"][speed_row, 0]
-        weights = mesh[:, None] * self.scheme.weights[None, :]
-        inner = duals["collocation"][speed_row].reshape(n, d) / weights
+        # The NLP's defect ``h Θ f - Σ C ζ`` (ocp_collocation) is ``h`` times ``Θ f - Σ C ζ / h``,
+        # whose multiplier over the quadrature weight ``h B_r`` is the costate: its own
+        # multiplier over ``B_r`` is.
+        inner = duals["collocation"][speed_row].reshape(n, d) / self.scheme.weights[None, :]
         costate = np.concatenate([node_costate, inner.ravel()])[self._grid_order]
         return multiplier_from_costate(self.form, problem, costate, speeds)
-
-
-def mapped_arguments(form: Form, intervals: int, degree: int) -> tuple[Layout, tuple]:
-    """The NLP variables (blocks ``nodes``, ``inner``, ``controls``, ``duration``) and the
-    inputs of :func:`glide_interval` mapped over the intervals: the variables, a column per
-    interval, then the problem data ``p`` and the interval widths ``mesh`` (a row)."""
-    states = form.n_states
-    variables = Layout(ca.MX)
-    nodes = variables.add("nodes", states, intervals + 1)
-    inner = variables.add("inner", states, intervals * degree)
-    controls = variables.add("controls", 1, intervals * degree)
-    duration = variables.add("duration", 1, 1)
-    return variables, (
-        nodes[:, :intervals],
-        nodes[:, 1:],
-        ca.reshape(inner, states * degree, intervals),
-        ca.reshape(controls, degree, intervals),
-        duration,
-        form.model.parameters.symbol("p", ca.MX),
-        ca.MX.sym("mesh", 1, intervals),
-    )
 
 
 @bounded_cache

@@ -18,13 +18,14 @@ from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 #: Relative margin within which a bound counts as active.
 ACTIVE_MARGIN = 1e-3
-#: Ipopt options of the glide's transcriptions: the adaptive barrier parameter chosen by the
-#: probing oracle (one extra linear solve per iteration). The default quality-function
-#: oracle searches with many, and on the ill-conditioned KKT system of a near-singular glide
+#: Ipopt's oracle of the adaptive barrier parameter for the glide's transcriptions: the probing
+#: oracle (one extra linear solve per iteration). The default quality-function oracle searches
+#: with many, and on the ill-conditioned KKT system of a near-singular glide
 #: (``tests/test_collocation.py``, Radau on 320 intervals) spent 30 s of a 37 s Ipopt call
 #: there, seconds per iteration; with probing that ladder to 1e-10 ends in 6-15 s, and the
 #: paper's cases solve to the same times in no more iterations.
-GLIDE_IPOPT = {"ipopt.mu_oracle": "probing"}
+GLIDE_MU_ORACLE = "probing"
+GLIDE_IPOPT = {"ipopt.mu_oracle": GLIDE_MU_ORACLE}
 
 
 @dataclass(frozen=True)

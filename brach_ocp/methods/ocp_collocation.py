@@ -42,6 +42,7 @@ from brach_ocp.methods.interval_derivatives import nlp_derivatives
 from brach_ocp.methods.ipopt import (
     COLD,
     WARM,
+    NlpResult,
     Solvers,
     failed_nlp,
     matching_start,
@@ -297,6 +298,21 @@ class OcpCollocation:
         """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default):
         primal-dual warm start from ``warm`` if it came from this transcription, else from
         ``coarse`` (or ``warm``) interpolated, else the problem's first guess."""
+        result, mesh = self.run(problem, warm, coarse, mesh)
+        if not result.stats["solver_success"]:
+            return failed_nlp(problem, self.method, result)
+        return self._solution(problem, result, mesh)
+
+    def run(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> tuple[NlpResult, np.ndarray]:
+        """The Ipopt call of :meth:`solve` and the mesh it solved on: the NLP's result, which
+        a problem adapter may read in its own terms (the glide's forms,
+        :mod:`~brach_ocp.methods.collocation_nlp`)."""
         n = self.grid.intervals
         mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         lbx, ubx, lbg, ubg = self._bounds(problem)
@@ -307,10 +323,7 @@ class OcpCollocation:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
             arguments["x0"] = self.guess(problem, coarse or warm, mesh)
-        result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
-        if not result.stats["solver_success"]:
-            return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result, mesh)
+        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Controls at the nodes, from the controls at the collocation points (a column each).

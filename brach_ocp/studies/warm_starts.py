@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from brach_ocp.methods.collocation_nlp import Grid
 from brach_ocp.methods.multiple_shooting import ShootingGrid
 from brach_ocp.methods.ocp_collocation import CollocationGrid
 from brach_ocp.methods.ocp_multiple_shooting import ShootingGrid as OcpShootingGrid
 from brach_ocp.methods.spline import SplineOptions
 from brach_ocp.model.cycloid import Cycloid
+from brach_ocp.model.forms import FORMS
 from brach_ocp.model.glide import GLIDE_PARAMETERS
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
@@ -49,7 +49,7 @@ FORMAT = "brach-ocp warm start 1"
 _CLASSES = {
     **{
         cls.__name__: cls
-        for cls in (Solution, Attempt, WarmStart, Grid, ShootingGrid, SplineOptions, Cycloid)
+        for cls in (Solution, Attempt, WarmStart, ShootingGrid, SplineOptions, Cycloid)
     },
     "CollocationGrid": CollocationGrid,
     "OcpShootingGrid": OcpShootingGrid,
@@ -264,8 +264,9 @@ class _Decoder:
             raise WarmStartError("a malformed warm start problem")
         params = dict(tuple(pair) for pair in self.decode(fields["params"]))
         problem = Problem(**{**fields, "params": params})
-        model = problem.time_model
-        self.models[model.name] = model
+        for form in FORMS.values():  # the model of each form (docs/model.md §3)
+            model = form(problem.time_model).model
+            self.models[model.name] = model
         return problem
 
     def _constraint(self, node: dict) -> PathConstraint:
