@@ -4,8 +4,11 @@ Both collocation transcriptions (the glide's, :mod:`~brach_ocp.methods.collocati
 generic pipeline's, :mod:`~brach_ocp.methods.ocp_collocation`) stack their variables as the
 blocks ``nodes`` (states at the ``N + 1`` nodes), ``inner`` (states at the collocation points),
 ``controls`` and ``duration``, and their constraints block by block, each block a column (or
-``d`` columns) per interval. Every constraint row then belongs to one interval and depends
-only on that interval's ``(ζ_k, ζ_{k+1}, inner, U, Θ)``. The constraint Jacobian's nonzeros
+``d`` columns) per interval; a continuous control (the generic multiple shooting's,
+:mod:`~brach_ocp.methods.ocp_multiple_shooting`) has ``N q + 1`` columns, interval ``k`` those
+from ``k q`` to ``(k + 1) q``, its end columns shared with its neighbours. Every constraint row
+then belongs to one interval and depends only on that interval's ``(ζ_k, ζ_{k+1}, inner, U,
+Θ)``. The constraint Jacobian's nonzeros
 are the intervals' own, permuted; the Lagrangian Hessian's add up where intervals share a
 variable (the duration). Differentiating one interval in SX and mapping the result over the
 intervals (docs/aircraft.md §1) builds in time linear in ``N`` and spares CasADi the sparsity
@@ -242,12 +245,24 @@ def _interval_indices(variables: Layout, constraints: Layout) -> tuple[np.ndarra
             blocks["nodes"][:, :intervals],
             blocks["nodes"][:, 1:],
             _per_interval(blocks.get("inner", np.zeros((0, intervals), int)), intervals),
-            _per_interval(blocks["controls"], intervals),
+            _interval_controls(blocks["controls"], intervals),
             np.tile(blocks["duration"], (1, intervals)),
         ]
     )
     rows = np.vstack([_per_interval(block, intervals) for block in _indices(constraints).values()])
     return columns, rows
+
+
+def _interval_controls(block: np.ndarray, intervals: int) -> np.ndarray:
+    """The controls block as one column per interval: :func:`_per_interval`, or for a block of
+    ``N q + 1`` columns (a continuous control) interval ``k``'s columns ``k q`` to
+    ``(k + 1) q``, its ends shared with its neighbours, in the order of the variables."""
+    width = block.shape[1]
+    if width % intervals == 0:
+        return _per_interval(block, intervals)
+    stride = (width - 1) // intervals
+    columns = [block[:, j : j + intervals * stride : stride] for j in range(stride + 1)]
+    return np.vstack(columns)
 
 
 def _indices(layout: Layout) -> dict[str, np.ndarray]:

@@ -13,8 +13,18 @@ rounding error below the bound see the other derivative, so that Ipopt cycles fr
 intervals on. The control of an
 interval is the Lagrange polynomial through its values at ``control_points`` Legendre points:
 one point is a piecewise-constant control (final-time error ``O(h²)``); more points give a
-piecewise polynomial (discontinuous at the nodes) and a faster convergence. Path constraints
-hold at the nodes. The costates come from the continuity multipliers exactly as in
+piecewise polynomial (discontinuous at the nodes) and a faster convergence. With
+``control="continuous"`` the points are Chebyshev–Lobatto points, the first and last on the
+nodes and shared with the neighbouring intervals: a continuous piecewise polynomial, with two
+points the continuous piecewise-linear control of the glide's own multiple shooting
+(:mod:`~brach_ocp.methods.multiple_shooting`, ``control="linear"``). Path constraints
+hold at the nodes.
+
+The interval widths are NLP parameters (``mesh``, summing to one), as in
+:mod:`~brach_ocp.methods.ocp_collocation`: with ``mesh="refined"`` each finer level places its
+intervals where the coarser level's per-interval re-simulation misses most
+(:func:`~brach_ocp.methods.ladder.level_mesh`, docs/aircraft.md §1); by default every level
+is uniform. The costates come from the continuity multipliers exactly as in
 :mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. Ipopt's
 derivatives are assembled from one interval's (:class:`ShootingInterval`,
 :func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, docs/aircraft.md §1).
@@ -23,6 +33,7 @@ derivatives are assembled from one interval's (:class:`ShootingInterval`,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -42,15 +53,19 @@ from brach_ocp.methods.ipopt import (
     matching_start,
     warm_or_cold,
 )
+from brach_ocp.methods.ladder import level_mesh
 from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.ocp_collocation import FlooredIndicator
 from brach_ocp.methods.ocp_common import (
     EXACT_BOUNDS,
     Scaling,
     box_bounds,
     final_time,
     first_guess,
+    interval_misses,
     lagrange_basis,
     refinement,
+    with_neighbours,
 )
 from brach_ocp.methods.options import BudgetOptions, bounded
 from brach_ocp.model.ocp import OptimalControlModel
@@ -59,6 +74,9 @@ from brach_ocp.solution import Solution, Status, WarmStart
 
 #: Threads of the mapped interval functions and derivatives.
 THREADS = 2
+#: Order in ``h`` of the local error that ``mesh="refined"`` equidistributes: RK4's ``h⁵``, the
+#: error that the per-interval re-simulation of the same control sees.
+ERROR_ORDER = 5
 
 
 @dataclass(frozen=True)
@@ -83,6 +101,14 @@ class OcpMultipleShootingOptions(BudgetOptions):
         variables of plain shooting at 4 substeps.
     tol, max_iter, accuracy, max_intervals, verify_tol
         As for :class:`~brach_ocp.methods.ocp_collocation.OcpCollocationOptions`.
+    control : {"points", "continuous"}
+        The control of an interval through its ``control_points`` values: at Legendre points,
+        discontinuous at the nodes; or at Chebyshev–Lobatto points whose ends are the nodes,
+        shared with the neighbours (``control_points >= 2``; 2: continuous piecewise linear,
+        the glide's own multiple shooting's ``control="linear"``).
+    mesh : {"uniform", "refined"}
+        Every level uniform, or each finer one refined where the coarser level's
+        per-interval re-simulation misses most (module docstring).
     """
 
     intervals: int = bounded(20, 1, 5000)
@@ -94,11 +120,22 @@ class OcpMultipleShootingOptions(BudgetOptions):
     accuracy: float = bounded(1e-8, 0.0, 1.0)
     max_intervals: int = bounded(1280, 1, 20000)
     verify_tol: float = bounded(1e-6, 0.0, 1.0)
+    control: Literal["points", "continuous"] = "points"
+    mesh: Literal["uniform", "refined"] = "uniform"
+
+    def __post_init__(self) -> None:
+        if self.control == "continuous" and self.control_points < 2:
+            raise ValueError(
+                "option 'control' of method 'multiple_shooting': control='continuous' needs "
+                f"control_points >= 2 (the values at both nodes), got {self.control_points}"
+            )
 
 
 @dataclass(frozen=True)
 class ShootingGrid:
-    """What a built shooting NLP depends on besides the model and its path constraints."""
+    """What a built shooting NLP depends on besides the model and its path constraints
+    (``control`` last, with its default, so that a grid of an earlier release is one of
+    Legendre points)."""
 
     intervals: int
     control_points: int
@@ -106,17 +143,31 @@ class ShootingGrid:
     lifted: bool
     tol: float
     max_iter: int
+    control: str = "points"
 
 
-def control_roots(points: int) -> tuple[float, ...]:
-    """Local positions of the control values: the midpoint, or the Legendre points."""
+def control_roots(points: int, control: str = "points") -> tuple[float, ...]:
+    """Local positions of the control values: the midpoint, or the Legendre points; for a
+    ``continuous`` control the Chebyshev–Lobatto points ``(1 - cos(π j / (points - 1))) / 2``,
+    from 0 to 1."""
+    if control == "continuous":
+        last = points - 1
+        inner = [(1 - np.cos(np.pi * j / last)) / 2 for j in range(1, last)]
+        return (0.0, *(float(r) for r in inner), 1.0)
     if points == 1:
         return (0.5,)
     return tuple(float(r) for r in ca.collocation_points(points, "legendre"))
 
 
 class OcpMultipleShooting:
-    """The shooting NLP of one model, set of path constraints and grid."""
+    """The shooting NLP of one model, set of path constraints and grid.
+
+    The problem data and the interval widths ``mesh`` are NLP parameters, so one built solver
+    serves every problem of the model on every mesh of ``grid.intervals`` intervals. The
+    controls block has a column per control value: ``n_u d`` rows and a column per interval
+    (Legendre points), or ``n_u`` rows and ``N (d - 1) + 1`` columns in ``τ`` order, the nodes'
+    shared (a continuous control).
+    """
 
     method = "multiple_shooting"
 
@@ -127,16 +178,16 @@ class OcpMultipleShooting:
         grid: ShootingGrid,
     ) -> None:
         self.model, self.path_constraints, self.grid = model, path_constraints, grid
-        self.roots = control_roots(grid.control_points)
-        n, nz, nu, d = grid.intervals, len(model.states), len(model.controls), len(self.roots)
+        self.roots = control_roots(grid.control_points, grid.control)
+        n, nz = grid.intervals, len(model.states)
         v = self.variables = Layout()
         nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
         stages = ca.MX(nz, 0)
         if grid.lifted:
             stages = v.add_expression("inner", ca.MX.sym("stages", nz, n * self.lifted_stages))
-        controls = v.add_expression("controls", ca.MX.sym("controls", nu * d, n))
+        controls = v.add_expression("controls", ca.MX.sym("controls", *self._controls_shape))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
-        p = ca.MX.sym("p", len(model.parameters))
+        p, mesh = ca.MX.sym("p", len(model.parameters)), ca.MX.sym("mesh", 1, n)
         interval = shooting_interval(
             model, path_constraints, self.roots, grid.substeps, self.lifted_stages
         )
@@ -144,11 +195,11 @@ class OcpMultipleShooting:
             nodes[:, :n],
             nodes[:, 1:],
             ca.reshape(stages, nz * self.lifted_stages, n),
-            controls,
+            self._interval_controls(controls),
             duration,
             p,
-            ca.DM(np.arange(n).reshape(1, -1) / n),
-            ca.DM(1.0 / n),
+            ca.cumsum(mesh, 1) - mesh,
+            mesh,
         )
         rows, costs = interval.function.map(n, "thread", THREADS)(*arguments)
         g = self.constraints = Layout()
@@ -156,7 +207,7 @@ class OcpMultipleShooting:
         for name, count in self._constraint_blocks():
             g.add_expression(name, rows[first : first + count, :])
             first += count
-        nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
+        nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
         derivatives = nlp_derivatives(
             (nlp["x"], nlp["p"]),
             interval.derivatives,
@@ -167,6 +218,21 @@ class OcpMultipleShooting:
         self._solvers = Solvers(
             "ocp_shooting", nlp, grid.tol, grid.max_iter, EXACT_BOUNDS | derivatives, owner=self
         )
+
+    @property
+    def _controls_shape(self) -> tuple[int, int]:
+        """Shape of the controls block (class docstring)."""
+        n, nu, d = self.grid.intervals, len(self.model.controls), len(self.roots)
+        return (nu, n * (d - 1) + 1) if self.grid.control == "continuous" else (nu * d, n)
+
+    def _interval_controls(self, controls):
+        """The control values of each interval as a column (point by point, ``n_u`` rows
+        each) from the controls block, symbolic or numeric."""
+        if self.grid.control == "points":
+            return controls
+        n, stride = self.grid.intervals, len(self.roots) - 1
+        columns = [controls[:, j : j + n * stride : stride] for j in range(stride + 1)]
+        return ca.vertcat(*columns) if isinstance(controls, ca.MX) else np.vstack(columns)
 
     def _constraint_blocks(self) -> list[tuple[str, int]]:
         """The constraint blocks of an interval, each with its rows: the continuity of the
@@ -196,6 +262,28 @@ class OcpMultipleShooting:
         """Identity of this transcription, for warm starts."""
         return ("ocp_multiple_shooting", self.model, self.path_constraints, self.grid)
 
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
+        (:func:`~brach_ocp.methods.ipopt.matching_start`), whatever its mesh."""
+        return matching_start(self.key, warm)
+
+    def error_indicator(self, solution: Solution) -> np.ndarray:
+        """Local error per interval of a ``solution`` of this transcription, to refine the
+        mesh: the scaled miss of each end node by its interval re-simulated from its start
+        node (:func:`~brach_ocp.methods.ocp_common.interval_misses`), spread to the
+        neighbouring intervals (:func:`~brach_ocp.methods.ocp_common.with_neighbours`)."""
+        data = solution.extras["verification"]
+        nodes = self.variables.unpack(solution.warm_start.w)["nodes"]
+        misses = interval_misses(
+            solution.problem,
+            data["roots"],
+            nodes,
+            data["controls"],
+            data["duration"],
+            solution.warm_start.mesh,
+        )
+        return with_neighbours(misses)
+
     def _bounds(self, problem: OcpProblem):
         """Variable and constraint bounds of ``problem``."""
         b, n = box_bounds(problem), self.grid.intervals
@@ -203,7 +291,8 @@ class OcpMultipleShooting:
         for side in (0, 1):
             nodes = np.tile(b["states"][side][:, None], (1, n + 1))
             nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
-            controls = np.tile(b["controls"][side], len(self.roots))[:, None]
+            copies = self._controls_shape[0] // len(self.model.controls)
+            controls = np.tile(b["controls"][side], copies)[:, None]
             blocks = {"nodes": nodes, "controls": controls}
             if self.lifted_stages:
                 blocks["inner"] = np.tile(b["states"][side][:, None], (1, n * self.lifted_stages))
@@ -218,16 +307,19 @@ class OcpMultipleShooting:
             upper += [np.tile(high, n), free, high]
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
 
-    def _control_tau(self) -> np.ndarray:
-        """``τ`` of every control value, shape ``(d, n)``."""
-        n = self.grid.intervals
-        return (np.arange(n)[None, :] + np.array(self.roots)[:, None]) / n
+    def _control_tau(self, mesh: np.ndarray) -> np.ndarray:
+        """``τ`` of every control value on ``mesh``, in the order of the controls block's
+        columns (point by point within each interval)."""
+        local = _local_tau(mesh, np.array(self.roots)).T
+        if self.grid.control == "points":
+            return local.ravel()
+        return np.append(local[:, :-1].ravel(), 1.0)
 
-    def guess(self, problem: OcpProblem, coarse: Solution | None) -> np.ndarray:
-        """The ``coarse`` level interpolated in ``τ``, or the problem's first guess."""
-        n, nu = self.grid.intervals, len(self.model.controls)
-        tau_nodes, tau_u = np.linspace(0.0, 1.0, n + 1), self._control_tau().ravel(order="F")
-        tau_stages = ((np.arange(n)[:, None] + self._stage_offsets()[None, :]) / n).ravel()
+    def guess(self, problem: OcpProblem, coarse: Solution | None, mesh: np.ndarray) -> np.ndarray:
+        """The ``coarse`` level interpolated in ``τ`` onto ``mesh``, or the problem's first
+        guess."""
+        tau_nodes, tau_u = _nodes_tau(mesh), self._control_tau(mesh)
+        tau_stages = _local_tau(mesh, self._stage_offsets()).T.ravel()
         if coarse is not None and "scaled" in coarse.extras:
             scaled = coarse.extras["scaled"]
 
@@ -241,30 +333,44 @@ class OcpMultipleShooting:
             nodes, _, duration = first_guess(problem, tau_nodes)
             stages, _, _ = first_guess(problem, tau_stages)
             _, controls, _ = first_guess(problem, tau_u)
-        per_interval = controls.reshape(nu, len(self.roots), n, order="F").reshape(
-            nu * len(self.roots), n
-        )
-        blocks = {"nodes": nodes, "controls": per_interval, "duration": duration}
+        blocks = {
+            "nodes": nodes,
+            "controls": controls.reshape(self._controls_shape, order="F"),
+            "duration": duration,
+        }
         if self.lifted_stages:
             blocks["inner"] = stages
         return self.variables.pack(blocks)
 
-    def solve(self, problem: OcpProblem, warm: Solution | None, coarse: Solution | None):
-        """Solve ``problem`` (warm start as in the collocation transcription)."""
+    def solve(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default), warm
+        started as in the collocation transcription."""
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         lbx, ubx, lbg, ubg = self._bounds(problem)
-        arguments = {"p": problem.parameter_vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        start = matching_start(self.key, warm)
+        parameters = np.concatenate([problem.parameter_vector, mesh])
+        arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        start = self.matching_start(warm)
         if start is not None:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
-            arguments["x0"] = self.guess(problem, coarse or warm)
+            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
         result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
         if not result.stats["solver_success"]:
             return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result)
+        return self._solution(problem, result, mesh)
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
-        """Scaled controls at the nodes (each interval's at its start, the last at its end)."""
+        """Scaled controls at the nodes (each interval's at its start, the last at its end;
+        a continuous control's own values there)."""
+        if self.grid.control == "continuous":
+            return controls[:, :: len(self.roots) - 1]
         nu, d = len(self.model.controls), len(self.roots)
         at_start = np.array(lagrange_basis(self.roots, 0.0), dtype=float)
         at_end = np.array(lagrange_basis(self.roots, 1.0), dtype=float)
@@ -272,12 +378,12 @@ class OcpMultipleShooting:
         starts = np.einsum("udn,d->un", values, at_start)
         return np.hstack([starts, np.einsum("ud,d->u", values[:, :, -1], at_end)[:, None]])
 
-    def _solution(self, problem: OcpProblem, result) -> Solution:
+    def _solution(self, problem: OcpProblem, result, mesh: np.ndarray) -> Solution:
         model, scaling = problem.model, Scaling.numeric(problem)
         blocks = self.variables.unpack(result.w)
         n, nu, d = self.grid.intervals, len(model.controls), len(self.roots)
         duration = float(blocks["duration"][0, 0]) * scaling.time_scale
-        values = blocks["controls"].reshape(nu, d, n, order="F")
+        values = self._interval_controls(blocks["controls"]).reshape(nu, d, n, order="F")
         physical = scaling.control_offset[:, None, None] + scaling.control_scale[:, None, None] * (
             values
         )
@@ -287,11 +393,12 @@ class OcpMultipleShooting:
             "last": blocks["nodes"][:, -1],
             "controls": physical.transpose(2, 0, 1),
             "duration": duration,
+            "mesh": mesh,
         }
         node_u = self._node_controls(blocks["controls"])
         states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
         controls = scaling.control_offset[:, None] + scaling.control_scale[:, None] * node_u
-        tau = np.linspace(0.0, 1.0, n + 1)
+        tau = _nodes_tau(mesh)
         duals = self.constraints.unpack(result.lam_g)["continuity"]
         first = self.variables.unpack(result.lam_w)["nodes"][:, :1]
         costate = -np.hstack([first, duals]) * (scaling.cost_scale / scaling.state_scale)[:, None]
@@ -309,9 +416,10 @@ class OcpMultipleShooting:
                 **result.stats,
                 "intervals": n,
                 "control_points": d,
+                "control": self.grid.control,
             },
             samples=samples,
-            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time", mesh),
             extras={
                 "verification": verification,
                 "scaled": {
@@ -322,6 +430,19 @@ class OcpMultipleShooting:
                 },
             },
         )
+
+
+def _nodes_tau(mesh: np.ndarray) -> np.ndarray:
+    """``τ`` of the nodes of ``mesh`` (the last exactly 1)."""
+    nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+    nodes[-1] = 1.0
+    return nodes
+
+
+def _local_tau(mesh: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``τ`` of the interval-local times ``local`` in every interval of ``mesh``, shape
+    ``(len(local), intervals)``."""
+    return _nodes_tau(mesh)[None, :-1] + np.asarray(local)[:, None] * np.asarray(mesh)[None, :]
 
 
 @dataclass(frozen=True)
@@ -425,9 +546,12 @@ class OcpMultipleShootingMethod:
         initial_guess: Solution | None,
     ) -> Solution:
         """Solve on doubling meshes from ``options.intervals`` until two levels agree to
-        ``options.accuracy`` (:func:`~brach_ocp.methods.ocp_common.refinement`)."""
+        ``options.accuracy`` (:func:`~brach_ocp.methods.ocp_common.refinement`); with
+        ``options.mesh = "refined"`` each finer level places its intervals where the coarser
+        level's re-simulation found the local error
+        (:func:`~brach_ocp.methods.ladder.level_mesh`), as the collocation does."""
 
-        def attempt(intervals: int, coarse: Solution | None, tol: float) -> Solution:
+        def transcription(intervals: int, tol: float) -> OcpMultipleShooting:
             grid = ShootingGrid(
                 intervals,
                 options.control_points,
@@ -435,8 +559,20 @@ class OcpMultipleShootingMethod:
                 options.lifted,
                 tol,
                 options.max_iter,
+                options.control,
             )
-            transcription = ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
-            return transcription.solve(problem, initial_guess, coarse)
+            return ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
+
+        def attempt(intervals: int, coarse: Solution | None, tol: float) -> Solution:
+            level = transcription(intervals, tol)
+            if options.mesh == "uniform":
+                return level.solve(problem, initial_guess, coarse)
+            solved_at = options.tol if coarse is None else coarse.stats["ipopt_tol"]
+
+            def coarser(n: int) -> FlooredIndicator:
+                return FlooredIndicator(transcription(n, solved_at), options.accuracy / n)
+
+            mesh = level_mesh(level, initial_guess, coarse, coarser, ERROR_ORDER)
+            return level.solve(problem, initial_guess, coarse, mesh)
 
         return refinement(problem, options, options.intervals, attempt)
