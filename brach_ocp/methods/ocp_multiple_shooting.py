@@ -1,8 +1,9 @@
 """Direct multiple shooting of any :class:`~brach_ocp.model.ocp_problem.OcpProblem`.
 
-On a uniform mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a
-decision; each interval is integrated by classical RK4 (``substeps`` steps) under its own
-control, and the end must meet the next node (docs/model.md §2, §9).
+On a mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a decision;
+each interval is integrated by classical RK4 (``substeps`` steps), or by CVODES
+(``integrator="cvodes"``), under its own control, and the end must meet the next node
+(docs/model.md §2, §9).
 
 With ``lifted`` the RK4 stage states (every point where the dynamics are evaluated, except the
 node itself) are decisions too, bound by the state bounds and tied to their RK4 formula by
@@ -10,24 +11,28 @@ equality constraints (docs/aircraft.md §1): the same discrete solution as plain
 model is evaluated only inside its state bounds. The climb needs it: its take-off run lies on
 ``h = 0``, where the thrust table's height clamp makes ``∂f/∂h`` jump, and plain RK4 stages a
 rounding error below the bound see the other derivative, so that Ipopt cycles from 80
-intervals on. The control of an
-interval is the Lagrange polynomial through its values at ``control_points`` Legendre points:
-one point is a piecewise-constant control (final-time error ``O(h²)``); more points give a
-piecewise polynomial (discontinuous at the nodes) and a faster convergence. With
+intervals on.
+
+The control of an interval is the Lagrange polynomial through its values at ``control_points``
+Legendre points: one point is a piecewise-constant control (final-time error ``O(h²)``); more
+points give a piecewise polynomial (discontinuous at the nodes) and a faster convergence. With
 ``control="continuous"`` the points are Chebyshev–Lobatto points, the first and last on the
-nodes and shared with the neighbouring intervals: a continuous piecewise polynomial, with two
-points the continuous piecewise-linear control of the glide's own multiple shooting
-(:mod:`~brach_ocp.methods.multiple_shooting`, ``control="linear"``). Path constraints
-hold at the nodes.
+nodes and shared with the neighbouring intervals: a continuous piecewise polynomial; with two
+points, the continuous piecewise-linear control of the glide's own multiple shooting
+(:mod:`~brach_ocp.methods.multiple_shooting`, ``control="linear"``). Path constraints hold at
+the nodes.
 
 The interval widths are NLP parameters (``mesh``, summing to one), as in
 :mod:`~brach_ocp.methods.ocp_collocation`: with ``mesh="refined"`` each finer level places its
 intervals where the coarser level's per-interval re-simulation misses most
 (:func:`~brach_ocp.methods.ladder.level_mesh`, docs/aircraft.md §1); by default every level
-is uniform. The costates come from the continuity multipliers exactly as in
-:mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. Ipopt's
-derivatives are assembled from one interval's (:class:`ShootingInterval`,
-:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, docs/aircraft.md §1).
+is uniform.
+
+The costates come from the continuity multipliers exactly as in
+:mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. With RK4,
+Ipopt's derivatives are assembled from one interval's (:class:`ShootingInterval`,
+:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, docs/aircraft.md §1); with
+CVODES they are CasADi's, through the integrator's sensitivities.
 """
 
 from __future__ import annotations
@@ -109,6 +114,11 @@ class OcpMultipleShootingOptions(BudgetOptions):
     mesh : {"uniform", "refined"}
         Every level uniform, or each finer one refined where the coarser level's
         per-interval re-simulation misses most (module docstring).
+    integrator : {"rk", "cvodes"}
+        RK4 in ``substeps`` steps, or SUNDIALS CVODES (BDF, adaptive; not ``lifted``), whose
+        NLP derivatives are CasADi's through its sensitivities.
+    abstol, reltol : float
+        CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
     """
 
     intervals: int = bounded(20, 1, 5000)
@@ -122,20 +132,28 @@ class OcpMultipleShootingOptions(BudgetOptions):
     verify_tol: float = bounded(1e-6, 0.0, 1.0)
     control: Literal["points", "continuous"] = "points"
     mesh: Literal["uniform", "refined"] = "uniform"
+    integrator: Literal["rk", "cvodes"] = "rk"
+    abstol: float = bounded(1e-12, 1e-16, 1e-2)
+    reltol: float = bounded(1e-12, 1e-16, 1e-2)
 
     def __post_init__(self) -> None:
+        where = "of method 'multiple_shooting'"
         if self.control == "continuous" and self.control_points < 2:
             raise ValueError(
-                "option 'control' of method 'multiple_shooting': control='continuous' needs "
-                f"control_points >= 2 (the values at both nodes), got {self.control_points}"
+                f"option 'control' {where}: control='continuous' needs control_points >= 2 "
+                f"(the values at both nodes), got {self.control_points}"
+            )
+        if self.integrator == "cvodes" and self.lifted:
+            raise ValueError(
+                f"option 'integrator' {where}: CVODES has no stages to lift, use lifted=False"
             )
 
 
 @dataclass(frozen=True)
 class ShootingGrid:
     """What a built shooting NLP depends on besides the model and its path constraints
-    (``control`` last, with its default, so that a grid of an earlier release is one of
-    Legendre points)."""
+    (``control`` and the integrator last, with their defaults, so that a grid of an earlier
+    release is one of Legendre points and RK4)."""
 
     intervals: int
     control_points: int
@@ -144,6 +162,9 @@ class ShootingGrid:
     tol: float
     max_iter: int
     control: str = "points"
+    integrator: str = "rk"
+    abstol: float = 1e-12
+    reltol: float = 1e-12
 
 
 def control_roots(points: int, control: str = "points") -> tuple[float, ...]:
@@ -188,9 +209,6 @@ class OcpMultipleShooting:
         controls = v.add_expression("controls", ca.MX.sym("controls", *self._controls_shape))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
         p, mesh = ca.MX.sym("p", len(model.parameters)), ca.MX.sym("mesh", 1, n)
-        interval = shooting_interval(
-            model, path_constraints, self.roots, grid.substeps, self.lifted_stages
-        )
         arguments = (
             nodes[:, :n],
             nodes[:, 1:],
@@ -201,23 +219,40 @@ class OcpMultipleShooting:
             ca.cumsum(mesh, 1) - mesh,
             mesh,
         )
-        rows, costs = interval.function.map(n, "thread", THREADS)(*arguments)
+        interval = None
+        if grid.integrator == "cvodes":
+            rows, costs = self._cvodes_rows(arguments)
+        else:
+            interval = shooting_interval(
+                model, path_constraints, self.roots, grid.substeps, self.lifted_stages
+            )
+            rows, costs = interval.function.map(n, "thread", THREADS)(*arguments)
         g = self.constraints = Layout()
         first = 0
         for name, count in self._constraint_blocks():
             g.add_expression(name, rows[first : first + count, :])
             first += count
         nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
-        derivatives = nlp_derivatives(
-            (nlp["x"], nlp["p"]),
-            interval.derivatives,
-            arguments,
-            (v, g),
-            THREADS,
-        )
-        self._solvers = Solvers(
-            "ocp_shooting", nlp, grid.tol, grid.max_iter, EXACT_BOUNDS | derivatives, owner=self
-        )
+        options = EXACT_BOUNDS
+        if interval is not None:  # CVODES: CasADi's derivatives, through its sensitivities
+            symbols, layouts = (nlp["x"], nlp["p"]), (v, g)
+            options |= nlp_derivatives(symbols, interval.derivatives, arguments, layouts, THREADS)
+        self._solvers = Solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, options, owner=self)
+
+    def _cvodes_rows(self, arguments: tuple) -> tuple[ca.MX, ca.MX]:
+        """The intervals' constraint rows and costs (as :func:`shooting_interval`'s) with
+        CVODES (:func:`cvodes_interval`) and the path constraints at the nodes
+        (:func:`node_paths`)."""
+        n, grid = self.grid.intervals, self.grid
+        start, end, _, controls, duration, p, tau0, widths = arguments
+        flow = cvodes_interval(self.model, self.roots, grid.abstol, grid.reltol).map(n)
+        data = ca.vertcat(controls, ca.repmat(duration, 1, n), ca.repmat(p, 1, n), tau0, widths)
+        shot = flow(x0=start, p=data)
+        rows = [end - shot["xf"]]
+        if self.path_constraints:
+            paths = node_paths(self.model, self.path_constraints, self.roots).map(n)
+            rows.append(paths(start, end, controls, duration, p, tau0, widths))
+        return ca.vertcat(*rows), shot["qf"]
 
     @property
     def _controls_shape(self) -> tuple[int, int]:
@@ -465,6 +500,80 @@ class ShootingInterval:
     derivatives: IntervalDerivatives
 
 
+@dataclass(frozen=True)
+class IntervalSymbols:
+    """The SX inputs of one interval besides its states, and what they define: the control
+    polynomial, the scaled rates and the path constraints at the nodes.
+
+    Attributes
+    ----------
+    model : OptimalControlModel
+        The model.
+    roots : tuple of float
+        Local times of the control values.
+    coefficients, duration, p, tau0, width : casadi.SX
+        The control values ``U_k`` (point by point), ``Θ``, the parameters, the interval's
+        start ``τ_k`` and width ``h_k``.
+    """
+
+    model: OptimalControlModel
+    roots: tuple[float, ...]
+    coefficients: ca.SX
+    duration: ca.SX
+    p: ca.SX
+    tau0: ca.SX
+    width: ca.SX
+
+    @classmethod
+    def of(cls, model: OptimalControlModel, roots: tuple[float, ...]) -> IntervalSymbols:
+        """New symbols of one interval of ``model`` under a control through ``roots``."""
+        coefficients = ca.SX.sym("u", len(model.controls) * len(roots))
+        duration, p = ca.SX.sym("T"), model.parameters.symbol("p")
+        return cls(model, roots, coefficients, duration, p, ca.SX.sym("tau0"), ca.SX.sym("h"))
+
+    @property
+    def data(self) -> list[ca.SX]:
+        """The inputs after the states, in the order of the interval functions."""
+        return [self.coefficients, self.duration, self.p, self.tau0, self.width]
+
+    def physical(self, zeta, s) -> tuple:
+        """Physical state and control at local time ``s`` of the interval, and the scaling."""
+        scaling = Scaling.symbolic(self.model, self.p)
+        values = ca.reshape(self.coefficients, len(self.model.controls), len(self.roots))
+        u = ca.mtimes(values, ca.vertcat(*lagrange_basis(self.roots, s)))
+        z = scaling.state_offset + scaling.state_scale * zeta
+        return z, scaling.control_offset + scaling.control_scale * u, scaling
+
+    def time(self, scaling: Scaling, s):
+        """The model's independent variable at local time ``s``."""
+        return self.duration * scaling.time_scale * (self.tau0 + s * self.width)
+
+    def rate(self, state, s) -> tuple:
+        """``(dζ/ds, d(∫ L / t_ref)/ds)`` at the scaled ``state`` and local time ``s``."""
+        z, u, scaling = self.physical(state, s)
+        f, running = self.model.dynamics(self.time(scaling, s), z, u, self.p)
+        factor = self.duration * scaling.time_scale * self.width
+        span_per_cost = scaling.time_scale / scaling.cost_scale  # 1 for a model in time
+        return (
+            factor * f / scaling.state_scale,
+            self.duration * self.width * span_per_cost * running,
+        )
+
+    def paths(self, path_constraints: tuple[PathConstraint, ...], start, end) -> list:
+        """The path constraints at the interval's first node and at its last."""
+        outputs = []
+        for zeta, s in ((start, 0.0), (end, 1.0)):
+            z, u, scaling = self.physical(zeta, s)
+            args = (
+                self.time(scaling, s),
+                self.model.states.split(z),
+                self.model.controls.split(u),
+                self.model.parameters.split(self.p),
+            )
+            outputs.append(ca.vertcat(*(c.expression(*args) for c in path_constraints)))
+        return outputs
+
+
 @bounded_cache
 def shooting_interval(
     model: OptimalControlModel,
@@ -476,21 +585,10 @@ def shooting_interval(
     """The :class:`ShootingInterval` of ``model``: RK4 in ``substeps`` steps (on
     ``lifted_stages`` lifted stages, or none) under the control polynomial through ``roots``,
     the path constraints at both nodes; built once for every number of intervals."""
-    nz, nu = len(model.states), len(model.controls)
+    nz = len(model.states)
     start, end = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
     lifted = ca.SX.sym("y", nz * lifted_stages)
-    coefficients = ca.SX.sym("u", nu * len(roots))
-    duration, p = ca.SX.sym("T"), model.parameters.symbol("p")
-    tau0, width = ca.SX.sym("tau0"), ca.SX.sym("h")
-
-    def physical(zeta, s):
-        """Physical state and control at local time ``s`` of the interval."""
-        scaling = Scaling.symbolic(model, p)
-        values = ca.reshape(coefficients, nu, len(roots))
-        u = ca.mtimes(values, ca.vertcat(*lagrange_basis(roots, s)))
-        z = scaling.state_offset + scaling.state_scale * zeta
-        return z, scaling.control_offset + scaling.control_scale * u, scaling
-
+    interval = IntervalSymbols.of(model, roots)
     stages = iter(ca.vertsplit(lifted, nz) if lifted_stages else ())
     defects = []
 
@@ -500,29 +598,49 @@ def shooting_interval(
         defects.append(stage - formula)
         return stage
 
-    def rate(state, s):
-        z, u, scaling = physical(state, s)
-        time = duration * scaling.time_scale * (tau0 + s * width)
-        f, running = model.dynamics(time, z, u, p)
-        factor = duration * scaling.time_scale * width
-        span_per_cost = scaling.time_scale / scaling.cost_scale  # 1 for a model in time
-        return factor * f / scaling.state_scale, duration * width * span_per_cost * running
-
-    shot, cost, _ = rk4(rate, start, substeps, point if lifted_stages else None)
+    shot, cost, _ = rk4(interval.rate, start, substeps, point if lifted_stages else None)
     outputs = [end - shot, *([ca.vertcat(*defects)] if lifted_stages else [])]
-    for zeta, s in ((start, 0.0), (end, 1.0)) if path_constraints else ():
-        z, u, scaling = physical(zeta, s)
-        args = (
-            duration * scaling.time_scale * (tau0 + s * width),
-            model.states.split(z),
-            model.controls.split(u),
-            model.parameters.split(p),
-        )
-        outputs.append(ca.vertcat(*(c.expression(*args) for c in path_constraints)))
-    inputs = [start, end, lifted, coefficients, duration, p, tau0, width]
+    if path_constraints:
+        outputs += interval.paths(path_constraints, start, end)
+    inputs = [start, end, lifted, *interval.data]
     constraints = ca.vertcat(*outputs)
     function = ca.Function("shoot_interval", inputs, [constraints, cost])
     return ShootingInterval(function, interval_derivatives(inputs, constraints, cost))
+
+
+@bounded_cache
+def cvodes_interval(
+    model: OptimalControlModel, roots: tuple[float, ...], abstol: float, reltol: float
+) -> ca.Function:
+    """One interval of ``model`` by SUNDIALS CVODES (BDF, adaptive) over the local time
+    ``s ∈ [0, 1]``: ``(x0 = ζ_k, p = [U_k, Θ, p, τ_k, h_k]) -> (xf, qf)``, ``qf`` the
+    interval's ``∫ L ds / t_ref`` as a quadrature in the error test (as in the glide's
+    :func:`~brach_ocp.methods.multiple_shooting.interval_integrator`)."""
+    state, clock = ca.SX.sym("z0", len(model.states)), ca.SX.sym("s")
+    interval = IntervalSymbols.of(model, roots)
+    rate, running = interval.rate(state, clock)
+    dae = {"x": state, "t": clock, "p": ca.vertcat(*interval.data), "ode": rate, "quad": running}
+    options = {
+        "abstol": abstol,
+        "reltol": reltol,
+        "quad_err_con": True,
+        "disable_internal_warnings": True,
+        "show_eval_warnings": False,
+    }
+    return ca.integrator(f"shoot_cvodes_{model.name}", "cvodes", dae, 0, 1, options)
+
+
+@bounded_cache
+def node_paths(
+    model: OptimalControlModel, path_constraints: tuple[PathConstraint, ...], roots: tuple
+) -> ca.Function:
+    """``(ζ_k, ζ_{k+1}, U_k, Θ, p, τ_k, h_k) ->`` the path constraints of one interval at its
+    first node and at its last, stacked (those of :func:`shooting_interval`)."""
+    nz = len(model.states)
+    start, end = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
+    interval = IntervalSymbols.of(model, roots)
+    values = ca.vertcat(*interval.paths(path_constraints, start, end))
+    return ca.Function("node_paths", [start, end, *interval.data], [values])
 
 
 @bounded_cache
@@ -560,6 +678,9 @@ class OcpMultipleShootingMethod:
                 tol,
                 options.max_iter,
                 options.control,
+                options.integrator,
+                options.abstol,
+                options.reltol,
             )
             return ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
 
