@@ -233,7 +233,7 @@ class OcpMultipleShooting:
             g.add_expression(name, rows[first : first + count, :])
             first += count
         nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
-        options = EXACT_BOUNDS
+        options = dict(EXACT_BOUNDS)
         if interval is not None:  # CVODES: CasADi's derivatives, through its sensitivities
             symbols, layouts = (nlp["x"], nlp["p"]), (v, g)
             options |= nlp_derivatives(symbols, interval.derivatives, arguments, layouts, THREADS)
