@@ -233,8 +233,8 @@ class OcpMultipleShooting:
             g.add_expression(name, rows[first : first + count, :])
             first += count
         nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
-        options = dict(EXACT_BOUNDS)
-        if interval is not None:  # CVODES: CasADi's derivatives, through its sensitivities
+        options = dict(EXACT_BOUNDS)  # with CVODES, CasADi's derivatives (its sensitivities)
+        if interval is not None:
             symbols, layouts = (nlp["x"], nlp["p"]), (v, g)
             options |= nlp_derivatives(symbols, interval.derivatives, arguments, layouts, THREADS)
         self._solvers = Solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, options, owner=self)
@@ -343,8 +343,8 @@ class OcpMultipleShooting:
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
 
     def _control_tau(self, mesh: np.ndarray) -> np.ndarray:
-        """``τ`` of every control value on ``mesh``, in the order of the controls block's
-        columns (point by point within each interval)."""
+        """``τ`` of every control value on ``mesh``, in the order of the controls block
+        (interval by interval, point by point; a continuous control's nodes once)."""
         local = _local_tau(mesh, np.array(self.roots)).T
         if self.grid.control == "points":
             return local.ravel()
@@ -452,6 +452,7 @@ class OcpMultipleShooting:
                 "intervals": n,
                 "control_points": d,
                 "control": self.grid.control,
+                "integrator": self.grid.integrator,
             },
             samples=samples,
             warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time", mesh),
@@ -482,8 +483,8 @@ def _local_tau(mesh: np.ndarray, local: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ShootingInterval:
-    """One shooting interval in SX, for every number of intervals (its width ``h = 1 / N`` in
-    ``τ`` an input): the interval function and its derivatives, from which those of the NLP
+    """One shooting interval in SX, for every mesh (its start ``τ_k`` and width ``h_k`` in
+    ``τ`` inputs): the interval function and its derivatives, from which those of the NLP
     are assembled (:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, as the
     collocation's; docs/aircraft.md §1).
 
