@@ -17,6 +17,9 @@ to ``tol = 1e-12``, ``accuracy = 0``. Tolerances, each with its provenance:
   a line through two Legendre points per interval (discontinuous at the nodes), is 1.9e-9 to
   9.7e-8 off the glide's time (and 3e-12 to 2.9e-10 on 15 intervals), the continuous one
   at most 6.2e-16.
+* A continuous control through three points per interval (a parabola, its ends on the nodes)
+  on 20 intervals of the graph form at c = 5 is at least ten times closer to the reference
+  time (``SAMPLE_GLIDE_TIMES``) than the line: measured 1.7e-10 against 5.1e-9.
 * ``PATH_CVODES = 1e-9``: CVODES against RK4 in 8 steps per interval under an active path
   constraint (a floor on the height of the time form, 20 intervals); measured 7.1e-11.
 * ``mesh="refined"`` on the graph form at constant drag c = 5 from 15 intervals to
@@ -89,6 +92,18 @@ def test_on_a_coarse_grid_only_the_continuous_control_is_the_glides(law, c):
 def test_with_cvodes_the_generic_shooting_gives_the_glides_time(law, c, form):
     glide, generic = _both(law, c, form, integrator="cvodes", **CONTINUOUS)
     assert relative(generic.final_time, glide.final_time) < SAME_GRID
+
+
+def test_a_continuous_parabola_beats_the_continuous_line():
+    case = ("constant", 5.0)
+    ocp = form_ocp_problem(paper_problem(*case), "graph")
+    errors = []
+    for points in (2, 3):
+        options = {"intervals": 20, "control": "continuous", "control_points": points}
+        solution = bo.solve(ocp, "multiple_shooting", **options, **FIXED)
+        assert solution.success, solution.message
+        errors.append(relative(solution.final_time, SAMPLE_GLIDE_TIMES[case]))
+    assert errors[1] < errors[0] / 10
 
 
 def test_cvodes_holds_a_path_constraint_as_rk4_does():

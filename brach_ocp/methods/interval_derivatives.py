@@ -261,7 +261,8 @@ def _interval_controls(block: np.ndarray, intervals: int) -> np.ndarray:
     if width % intervals == 0:
         return _per_interval(block, intervals)
     stride = (width - 1) // intervals
-    columns = [block[:, j : j + intervals * stride : stride] for j in range(stride + 1)]
+    last = (intervals - 1) * stride + 1
+    columns = [block[:, j : j + last : stride] for j in range(stride + 1)]
     return np.vstack(columns)
 
 

@@ -266,7 +266,8 @@ class OcpMultipleShooting:
         if self.grid.control == "points":
             return controls
         n, stride = self.grid.intervals, len(self.roots) - 1
-        columns = [controls[:, j : j + n * stride : stride] for j in range(stride + 1)]
+        last = (n - 1) * stride + 1
+        columns = [controls[:, j : j + last : stride] for j in range(stride + 1)]
         return ca.vertcat(*columns) if isinstance(controls, ca.MX) else np.vstack(columns)
 
     def _constraint_blocks(self) -> list[tuple[str, int]]:
