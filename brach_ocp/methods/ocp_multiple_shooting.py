@@ -1,8 +1,9 @@
 """Direct multiple shooting of any :class:`~brach_ocp.model.ocp_problem.OcpProblem`.
 
-On a uniform mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a
-decision; each interval is integrated by classical RK4 (``substeps`` steps) under its own
-control, and the end must meet the next node (docs/model.md §2, §9).
+On a mesh of ``N`` intervals in ``τ = t / t_f``, the scaled state at each node is a decision;
+each interval is integrated by classical RK4 (``substeps`` steps), or by CVODES
+(``integrator="cvodes"``), under its own control, and the end must meet the next node
+(docs/model.md §2, §9).
 
 With ``lifted`` the RK4 stage states (every point where the dynamics are evaluated, except the
 node itself) are decisions too, bound by the state bounds and tied to their RK4 formula by
@@ -10,19 +11,34 @@ equality constraints (docs/aircraft.md §1): the same discrete solution as plain
 model is evaluated only inside its state bounds. The climb needs it: its take-off run lies on
 ``h = 0``, where the thrust table's height clamp makes ``∂f/∂h`` jump, and plain RK4 stages a
 rounding error below the bound see the other derivative, so that Ipopt cycles from 80
-intervals on. The control of an
-interval is the Lagrange polynomial through its values at ``control_points`` Legendre points:
-one point is a piecewise-constant control (final-time error ``O(h²)``); more points give a
-piecewise polynomial (discontinuous at the nodes) and a faster convergence. Path constraints
-hold at the nodes. The costates come from the continuity multipliers exactly as in
-:mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. Ipopt's
-derivatives are assembled from one interval's (:class:`ShootingInterval`,
-:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, docs/aircraft.md §1).
+intervals on.
+
+The control of an interval is the Lagrange polynomial through its values at ``control_points``
+Legendre points: one point is a piecewise-constant control (final-time error ``O(h²)``); more
+points give a piecewise polynomial (discontinuous at the nodes) and a faster convergence. With
+``control="continuous"`` the points are Chebyshev–Lobatto points, the first and last on the
+nodes and shared with the neighbouring intervals: a continuous piecewise polynomial; with two
+points, the continuous piecewise-linear control of the glide's own multiple shooting
+(:mod:`~brach_ocp.methods.multiple_shooting`, ``control="linear"``). Path constraints hold at
+the nodes.
+
+The interval widths are NLP parameters (``mesh``, summing to one), as in
+:mod:`~brach_ocp.methods.ocp_collocation`: with ``mesh="refined"`` each finer level places its
+intervals where the coarser level's per-interval re-simulation misses most
+(:func:`~brach_ocp.methods.ladder.level_mesh`, docs/aircraft.md §1); by default every level
+is uniform.
+
+The costates come from the continuity multipliers exactly as in
+:mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. With RK4,
+Ipopt's derivatives are assembled from one interval's (:class:`ShootingInterval`,
+:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, docs/aircraft.md §1); with
+CVODES they are CasADi's, through the integrator's sensitivities.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -42,15 +58,19 @@ from brach_ocp.methods.ipopt import (
     matching_start,
     warm_or_cold,
 )
+from brach_ocp.methods.ladder import level_mesh
 from brach_ocp.methods.layout import Layout
+from brach_ocp.methods.ocp_collocation import FlooredIndicator
 from brach_ocp.methods.ocp_common import (
     EXACT_BOUNDS,
     Scaling,
     box_bounds,
     final_time,
     first_guess,
+    interval_misses,
     lagrange_basis,
     refinement,
+    with_neighbours,
 )
 from brach_ocp.methods.options import BudgetOptions, bounded
 from brach_ocp.model.ocp import OptimalControlModel
@@ -59,6 +79,9 @@ from brach_ocp.solution import Solution, Status, WarmStart
 
 #: Threads of the mapped interval functions and derivatives.
 THREADS = 2
+#: Order in ``h`` of the local error that ``mesh="refined"`` equidistributes: RK4's ``h⁵``, the
+#: error that the per-interval re-simulation of the same control sees.
+ERROR_ORDER = 5
 
 
 @dataclass(frozen=True)
@@ -83,6 +106,19 @@ class OcpMultipleShootingOptions(BudgetOptions):
         variables of plain shooting at 4 substeps.
     tol, max_iter, accuracy, max_intervals, verify_tol
         As for :class:`~brach_ocp.methods.ocp_collocation.OcpCollocationOptions`.
+    control : {"points", "continuous"}
+        The control of an interval through its ``control_points`` values: at Legendre points,
+        discontinuous at the nodes; or at Chebyshev–Lobatto points whose ends are the nodes,
+        shared with the neighbours (``control_points >= 2``; 2: continuous piecewise linear,
+        the glide's own multiple shooting's ``control="linear"``).
+    mesh : {"uniform", "refined"}
+        Every level uniform, or each finer one refined where the coarser level's
+        per-interval re-simulation misses most (module docstring).
+    integrator : {"rk", "cvodes"}
+        RK4 in ``substeps`` steps, or SUNDIALS CVODES (BDF, adaptive; not ``lifted``), whose
+        NLP derivatives are CasADi's through its sensitivities.
+    abstol, reltol : float
+        CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
     """
 
     intervals: int = bounded(20, 1, 5000)
@@ -94,11 +130,30 @@ class OcpMultipleShootingOptions(BudgetOptions):
     accuracy: float = bounded(1e-8, 0.0, 1.0)
     max_intervals: int = bounded(1280, 1, 20000)
     verify_tol: float = bounded(1e-6, 0.0, 1.0)
+    control: Literal["points", "continuous"] = "points"
+    mesh: Literal["uniform", "refined"] = "uniform"
+    integrator: Literal["rk", "cvodes"] = "rk"
+    abstol: float = bounded(1e-12, 1e-16, 1e-2)
+    reltol: float = bounded(1e-12, 1e-16, 1e-2)
+
+    def __post_init__(self) -> None:
+        where = "of method 'multiple_shooting'"
+        if self.control == "continuous" and self.control_points < 2:
+            raise ValueError(
+                f"option 'control' {where}: control='continuous' needs control_points >= 2 "
+                f"(the values at both nodes), got {self.control_points}"
+            )
+        if self.integrator == "cvodes" and self.lifted:
+            raise ValueError(
+                f"option 'integrator' {where}: CVODES has no stages to lift, use lifted=False"
+            )
 
 
 @dataclass(frozen=True)
 class ShootingGrid:
-    """What a built shooting NLP depends on besides the model and its path constraints."""
+    """What a built shooting NLP depends on besides the model and its path constraints
+    (``control`` and the integrator last, with their defaults, so that a grid of an earlier
+    release is one of Legendre points and RK4)."""
 
     intervals: int
     control_points: int
@@ -106,17 +161,34 @@ class ShootingGrid:
     lifted: bool
     tol: float
     max_iter: int
+    control: str = "points"
+    integrator: str = "rk"
+    abstol: float = 1e-12
+    reltol: float = 1e-12
 
 
-def control_roots(points: int) -> tuple[float, ...]:
-    """Local positions of the control values: the midpoint, or the Legendre points."""
+def control_roots(points: int, control: str = "points") -> tuple[float, ...]:
+    """Local positions of the control values: the midpoint, or the Legendre points; for a
+    ``continuous`` control the Chebyshev–Lobatto points ``(1 - cos(π j / (points - 1))) / 2``,
+    from 0 to 1."""
+    if control == "continuous":
+        last = points - 1
+        inner = [(1 - np.cos(np.pi * j / last)) / 2 for j in range(1, last)]
+        return (0.0, *(float(r) for r in inner), 1.0)
     if points == 1:
         return (0.5,)
     return tuple(float(r) for r in ca.collocation_points(points, "legendre"))
 
 
 class OcpMultipleShooting:
-    """The shooting NLP of one model, set of path constraints and grid."""
+    """The shooting NLP of one model, set of path constraints and grid.
+
+    The problem data and the interval widths ``mesh`` are NLP parameters, so one built solver
+    serves every problem of the model on every mesh of ``grid.intervals`` intervals. The
+    controls block has a column per control value: ``n_u d`` rows and a column per interval
+    (Legendre points), or ``n_u`` rows and ``N (d - 1) + 1`` columns in ``τ`` order, the nodes'
+    shared (a continuous control).
+    """
 
     method = "multiple_shooting"
 
@@ -127,46 +199,76 @@ class OcpMultipleShooting:
         grid: ShootingGrid,
     ) -> None:
         self.model, self.path_constraints, self.grid = model, path_constraints, grid
-        self.roots = control_roots(grid.control_points)
-        n, nz, nu, d = grid.intervals, len(model.states), len(model.controls), len(self.roots)
+        self.roots = control_roots(grid.control_points, grid.control)
+        n, nz = grid.intervals, len(model.states)
         v = self.variables = Layout()
         nodes = v.add_expression("nodes", ca.MX.sym("nodes", nz, n + 1))
         stages = ca.MX(nz, 0)
         if grid.lifted:
             stages = v.add_expression("inner", ca.MX.sym("stages", nz, n * self.lifted_stages))
-        controls = v.add_expression("controls", ca.MX.sym("controls", nu * d, n))
+        controls = v.add_expression("controls", ca.MX.sym("controls", *self._controls_shape))
         duration = v.add_expression("duration", ca.MX.sym("duration"))
-        p = ca.MX.sym("p", len(model.parameters))
-        interval = shooting_interval(
-            model, path_constraints, self.roots, grid.substeps, self.lifted_stages
-        )
+        p, mesh = ca.MX.sym("p", len(model.parameters)), ca.MX.sym("mesh", 1, n)
         arguments = (
             nodes[:, :n],
             nodes[:, 1:],
             ca.reshape(stages, nz * self.lifted_stages, n),
-            controls,
+            self._interval_controls(controls),
             duration,
             p,
-            ca.DM(np.arange(n).reshape(1, -1) / n),
-            ca.DM(1.0 / n),
+            ca.cumsum(mesh, 1) - mesh,
+            mesh,
         )
-        rows, costs = interval.function.map(n, "thread", THREADS)(*arguments)
+        interval = None
+        if grid.integrator == "cvodes":
+            rows, costs = self._cvodes_rows(arguments)
+        else:
+            interval = shooting_interval(
+                model, path_constraints, self.roots, grid.substeps, self.lifted_stages
+            )
+            rows, costs = interval.function.map(n, "thread", THREADS)(*arguments)
         g = self.constraints = Layout()
         first = 0
         for name, count in self._constraint_blocks():
             g.add_expression(name, rows[first : first + count, :])
             first += count
-        nlp = {"x": v.vector, "p": p, "f": ca.sum2(costs), "g": g.vector}
-        derivatives = nlp_derivatives(
-            (nlp["x"], nlp["p"]),
-            interval.derivatives,
-            arguments,
-            (v, g),
-            THREADS,
-        )
-        self._solvers = Solvers(
-            "ocp_shooting", nlp, grid.tol, grid.max_iter, EXACT_BOUNDS | derivatives, owner=self
-        )
+        nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
+        options = dict(EXACT_BOUNDS)  # with CVODES, CasADi's derivatives (its sensitivities)
+        if interval is not None:
+            symbols, layouts = (nlp["x"], nlp["p"]), (v, g)
+            options |= nlp_derivatives(symbols, interval.derivatives, arguments, layouts, THREADS)
+        self._solvers = Solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, options, owner=self)
+
+    def _cvodes_rows(self, arguments: tuple) -> tuple[ca.MX, ca.MX]:
+        """The intervals' constraint rows and costs (as :func:`shooting_interval`'s) with
+        CVODES (:func:`cvodes_interval`) and the path constraints at the nodes
+        (:func:`node_paths`)."""
+        n, grid = self.grid.intervals, self.grid
+        start, end, _, controls, duration, p, tau0, widths = arguments
+        flow = cvodes_interval(self.model, self.roots, grid.abstol, grid.reltol).map(n)
+        data = ca.vertcat(controls, ca.repmat(duration, 1, n), ca.repmat(p, 1, n), tau0, widths)
+        shot = flow(x0=start, p=data)
+        rows = [end - shot["xf"]]
+        if self.path_constraints:
+            paths = node_paths(self.model, self.path_constraints, self.roots).map(n)
+            rows.append(paths(start, end, controls, duration, p, tau0, widths))
+        return ca.vertcat(*rows), shot["qf"]
+
+    @property
+    def _controls_shape(self) -> tuple[int, int]:
+        """Shape of the controls block (class docstring)."""
+        n, nu, d = self.grid.intervals, len(self.model.controls), len(self.roots)
+        return (nu, n * (d - 1) + 1) if self.grid.control == "continuous" else (nu * d, n)
+
+    def _interval_controls(self, controls):
+        """The control values of each interval as a column (point by point, ``n_u`` rows
+        each) from the controls block, symbolic or numeric."""
+        if self.grid.control == "points":
+            return controls
+        n, stride = self.grid.intervals, len(self.roots) - 1
+        last = (n - 1) * stride + 1
+        columns = [controls[:, j : j + last : stride] for j in range(stride + 1)]
+        return ca.vertcat(*columns) if isinstance(controls, ca.MX) else np.vstack(columns)
 
     def _constraint_blocks(self) -> list[tuple[str, int]]:
         """The constraint blocks of an interval, each with its rows: the continuity of the
@@ -196,6 +298,28 @@ class OcpMultipleShooting:
         """Identity of this transcription, for warm starts."""
         return ("ocp_multiple_shooting", self.model, self.path_constraints, self.grid)
 
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
+        (:func:`~brach_ocp.methods.ipopt.matching_start`), whatever its mesh."""
+        return matching_start(self.key, warm)
+
+    def error_indicator(self, solution: Solution) -> np.ndarray:
+        """Local error per interval of a ``solution`` of this transcription, to refine the
+        mesh: the scaled miss of each end node by its interval re-simulated from its start
+        node (:func:`~brach_ocp.methods.ocp_common.interval_misses`), spread to the
+        neighbouring intervals (:func:`~brach_ocp.methods.ocp_common.with_neighbours`)."""
+        data = solution.extras["verification"]
+        nodes = self.variables.unpack(solution.warm_start.w)["nodes"]
+        misses = interval_misses(
+            solution.problem,
+            data["roots"],
+            nodes,
+            data["controls"],
+            data["duration"],
+            solution.warm_start.mesh,
+        )
+        return with_neighbours(misses)
+
     def _bounds(self, problem: OcpProblem):
         """Variable and constraint bounds of ``problem``."""
         b, n = box_bounds(problem), self.grid.intervals
@@ -203,7 +327,8 @@ class OcpMultipleShooting:
         for side in (0, 1):
             nodes = np.tile(b["states"][side][:, None], (1, n + 1))
             nodes[:, 0], nodes[:, -1] = b["first"][side], b["last"][side]
-            controls = np.tile(b["controls"][side], len(self.roots))[:, None]
+            copies = self._controls_shape[0] // len(self.model.controls)
+            controls = np.tile(b["controls"][side], copies)[:, None]
             blocks = {"nodes": nodes, "controls": controls}
             if self.lifted_stages:
                 blocks["inner"] = np.tile(b["states"][side][:, None], (1, n * self.lifted_stages))
@@ -218,16 +343,19 @@ class OcpMultipleShooting:
             upper += [np.tile(high, n), free, high]
         return sides[0], sides[1], np.concatenate(lower), np.concatenate(upper)
 
-    def _control_tau(self) -> np.ndarray:
-        """``τ`` of every control value, shape ``(d, n)``."""
-        n = self.grid.intervals
-        return (np.arange(n)[None, :] + np.array(self.roots)[:, None]) / n
+    def _control_tau(self, mesh: np.ndarray) -> np.ndarray:
+        """``τ`` of every control value on ``mesh``, in the order of the controls block
+        (interval by interval, point by point; a continuous control's nodes once)."""
+        local = _local_tau(mesh, np.array(self.roots)).T
+        if self.grid.control == "points":
+            return local.ravel()
+        return np.append(local[:, :-1].ravel(), 1.0)
 
-    def guess(self, problem: OcpProblem, coarse: Solution | None) -> np.ndarray:
-        """The ``coarse`` level interpolated in ``τ``, or the problem's first guess."""
-        n, nu = self.grid.intervals, len(self.model.controls)
-        tau_nodes, tau_u = np.linspace(0.0, 1.0, n + 1), self._control_tau().ravel(order="F")
-        tau_stages = ((np.arange(n)[:, None] + self._stage_offsets()[None, :]) / n).ravel()
+    def guess(self, problem: OcpProblem, coarse: Solution | None, mesh: np.ndarray) -> np.ndarray:
+        """The ``coarse`` level interpolated in ``τ`` onto ``mesh``, or the problem's first
+        guess."""
+        tau_nodes, tau_u = _nodes_tau(mesh), self._control_tau(mesh)
+        tau_stages = _local_tau(mesh, self._stage_offsets()).T.ravel()
         if coarse is not None and "scaled" in coarse.extras:
             scaled = coarse.extras["scaled"]
 
@@ -241,30 +369,44 @@ class OcpMultipleShooting:
             nodes, _, duration = first_guess(problem, tau_nodes)
             stages, _, _ = first_guess(problem, tau_stages)
             _, controls, _ = first_guess(problem, tau_u)
-        per_interval = controls.reshape(nu, len(self.roots), n, order="F").reshape(
-            nu * len(self.roots), n
-        )
-        blocks = {"nodes": nodes, "controls": per_interval, "duration": duration}
+        blocks = {
+            "nodes": nodes,
+            "controls": controls.reshape(self._controls_shape, order="F"),
+            "duration": duration,
+        }
         if self.lifted_stages:
             blocks["inner"] = stages
         return self.variables.pack(blocks)
 
-    def solve(self, problem: OcpProblem, warm: Solution | None, coarse: Solution | None):
-        """Solve ``problem`` (warm start as in the collocation transcription)."""
+    def solve(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default), warm
+        started as in the collocation transcription."""
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         lbx, ubx, lbg, ubg = self._bounds(problem)
-        arguments = {"p": problem.parameter_vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        start = matching_start(self.key, warm)
+        parameters = np.concatenate([problem.parameter_vector, mesh])
+        arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        start = self.matching_start(warm)
         if start is not None:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
-            arguments["x0"] = self.guess(problem, coarse or warm)
+            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
         result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
         if not result.stats["solver_success"]:
             return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result)
+        return self._solution(problem, result, mesh)
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
-        """Scaled controls at the nodes (each interval's at its start, the last at its end)."""
+        """Scaled controls at the nodes (each interval's at its start, the last at its end;
+        a continuous control's own values there)."""
+        if self.grid.control == "continuous":
+            return controls[:, :: len(self.roots) - 1]
         nu, d = len(self.model.controls), len(self.roots)
         at_start = np.array(lagrange_basis(self.roots, 0.0), dtype=float)
         at_end = np.array(lagrange_basis(self.roots, 1.0), dtype=float)
@@ -272,12 +414,12 @@ class OcpMultipleShooting:
         starts = np.einsum("udn,d->un", values, at_start)
         return np.hstack([starts, np.einsum("ud,d->u", values[:, :, -1], at_end)[:, None]])
 
-    def _solution(self, problem: OcpProblem, result) -> Solution:
+    def _solution(self, problem: OcpProblem, result, mesh: np.ndarray) -> Solution:
         model, scaling = problem.model, Scaling.numeric(problem)
         blocks = self.variables.unpack(result.w)
         n, nu, d = self.grid.intervals, len(model.controls), len(self.roots)
         duration = float(blocks["duration"][0, 0]) * scaling.time_scale
-        values = blocks["controls"].reshape(nu, d, n, order="F")
+        values = self._interval_controls(blocks["controls"]).reshape(nu, d, n, order="F")
         physical = scaling.control_offset[:, None, None] + scaling.control_scale[:, None, None] * (
             values
         )
@@ -287,11 +429,12 @@ class OcpMultipleShooting:
             "last": blocks["nodes"][:, -1],
             "controls": physical.transpose(2, 0, 1),
             "duration": duration,
+            "mesh": mesh,
         }
         node_u = self._node_controls(blocks["controls"])
         states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
         controls = scaling.control_offset[:, None] + scaling.control_scale[:, None] * node_u
-        tau = np.linspace(0.0, 1.0, n + 1)
+        tau = _nodes_tau(mesh)
         duals = self.constraints.unpack(result.lam_g)["continuity"]
         first = self.variables.unpack(result.lam_w)["nodes"][:, :1]
         costate = -np.hstack([first, duals]) * (scaling.cost_scale / scaling.state_scale)[:, None]
@@ -309,9 +452,11 @@ class OcpMultipleShooting:
                 **result.stats,
                 "intervals": n,
                 "control_points": d,
+                "control": self.grid.control,
+                "integrator": self.grid.integrator,
             },
             samples=samples,
-            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time"),
+            warm_start=WarmStart(self.key, result.w, result.lam_w, result.lam_g, "time", mesh),
             extras={
                 "verification": verification,
                 "scaled": {
@@ -324,10 +469,23 @@ class OcpMultipleShooting:
         )
 
 
+def _nodes_tau(mesh: np.ndarray) -> np.ndarray:
+    """``τ`` of the nodes of ``mesh`` (the last exactly 1)."""
+    nodes = np.concatenate([[0.0], np.cumsum(mesh)])
+    nodes[-1] = 1.0
+    return nodes
+
+
+def _local_tau(mesh: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``τ`` of the interval-local times ``local`` in every interval of ``mesh``, shape
+    ``(len(local), intervals)``."""
+    return _nodes_tau(mesh)[None, :-1] + np.asarray(local)[:, None] * np.asarray(mesh)[None, :]
+
+
 @dataclass(frozen=True)
 class ShootingInterval:
-    """One shooting interval in SX, for every number of intervals (its width ``h = 1 / N`` in
-    ``τ`` an input): the interval function and its derivatives, from which those of the NLP
+    """One shooting interval in SX, for every mesh (its start ``τ_k`` and width ``h_k`` in
+    ``τ`` inputs): the interval function and its derivatives, from which those of the NLP
     are assembled (:func:`~brach_ocp.methods.interval_derivatives.nlp_derivatives`, as the
     collocation's; docs/aircraft.md §1).
 
@@ -344,6 +502,80 @@ class ShootingInterval:
     derivatives: IntervalDerivatives
 
 
+@dataclass(frozen=True)
+class IntervalSymbols:
+    """The SX inputs of one interval besides its states, and what they define: the control
+    polynomial, the scaled rates and the path constraints at the nodes.
+
+    Attributes
+    ----------
+    model : OptimalControlModel
+        The model.
+    roots : tuple of float
+        Local times of the control values.
+    coefficients, duration, p, tau0, width : casadi.SX
+        The control values ``U_k`` (point by point), ``Θ``, the parameters, the interval's
+        start ``τ_k`` and width ``h_k``.
+    """
+
+    model: OptimalControlModel
+    roots: tuple[float, ...]
+    coefficients: ca.SX
+    duration: ca.SX
+    p: ca.SX
+    tau0: ca.SX
+    width: ca.SX
+
+    @classmethod
+    def of(cls, model: OptimalControlModel, roots: tuple[float, ...]) -> IntervalSymbols:
+        """New symbols of one interval of ``model`` under a control through ``roots``."""
+        coefficients = ca.SX.sym("u", len(model.controls) * len(roots))
+        duration, p = ca.SX.sym("T"), model.parameters.symbol("p")
+        return cls(model, roots, coefficients, duration, p, ca.SX.sym("tau0"), ca.SX.sym("h"))
+
+    @property
+    def data(self) -> list[ca.SX]:
+        """The inputs after the states, in the order of the interval functions."""
+        return [self.coefficients, self.duration, self.p, self.tau0, self.width]
+
+    def physical(self, zeta, s) -> tuple:
+        """Physical state and control at local time ``s`` of the interval, and the scaling."""
+        scaling = Scaling.symbolic(self.model, self.p)
+        values = ca.reshape(self.coefficients, len(self.model.controls), len(self.roots))
+        u = ca.mtimes(values, ca.vertcat(*lagrange_basis(self.roots, s)))
+        z = scaling.state_offset + scaling.state_scale * zeta
+        return z, scaling.control_offset + scaling.control_scale * u, scaling
+
+    def time(self, scaling: Scaling, s):
+        """The model's independent variable at local time ``s``."""
+        return self.duration * scaling.time_scale * (self.tau0 + s * self.width)
+
+    def rate(self, state, s) -> tuple:
+        """``(dζ/ds, d(∫ L / t_ref)/ds)`` at the scaled ``state`` and local time ``s``."""
+        z, u, scaling = self.physical(state, s)
+        f, running = self.model.dynamics(self.time(scaling, s), z, u, self.p)
+        factor = self.duration * scaling.time_scale * self.width
+        span_per_cost = scaling.time_scale / scaling.cost_scale  # 1 for a model in time
+        return (
+            factor * f / scaling.state_scale,
+            self.duration * self.width * span_per_cost * running,
+        )
+
+    def paths(self, path_constraints: tuple[PathConstraint, ...], start, end) -> list:
+        """The path constraints at the interval's first node and at its last."""
+        outputs = []
+        for zeta, s in ((start, 0.0), (end, 1.0)):
+            z, u, scaling = self.physical(zeta, s)
+            args = (
+                self.time(scaling, s),
+                self.model.states.split(z),
+                self.model.controls.split(u),
+                self.model.parameters.split(self.p),
+            )
+            outputs.append(ca.vertcat(*(c.expression(*args) for c in path_constraints)))
+        return outputs
+
+
 @bounded_cache
 def shooting_interval(
     model: OptimalControlModel,
@@ -355,21 +587,10 @@ def shooting_interval(
     """The :class:`ShootingInterval` of ``model``: RK4 in ``substeps`` steps (on
     ``lifted_stages`` lifted stages, or none) under the control polynomial through ``roots``,
     the path constraints at both nodes; built once for every number of intervals."""
-    nz, nu = len(model.states), len(model.controls)
+    nz = len(model.states)
     start, end = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
     lifted = ca.SX.sym("y", nz * lifted_stages)
-    coefficients = ca.SX.sym("u", nu * len(roots))
-    duration, p = ca.SX.sym("T"), model.parameters.symbol("p")
-    tau0, width = ca.SX.sym("tau0"), ca.SX.sym("h")
-
-    def physical(zeta, s):
-        """Physical state and control at local time ``s`` of the interval."""
-        scaling = Scaling.symbolic(model, p)
-        values = ca.reshape(coefficients, nu, len(roots))
-        u = ca.mtimes(values, ca.vertcat(*lagrange_basis(roots, s)))
-        z = scaling.state_offset + scaling.state_scale * zeta
-        return z, scaling.control_offset + scaling.control_scale * u, scaling
-
+    interval = IntervalSymbols.of(model, roots)
     stages = iter(ca.vertsplit(lifted, nz) if lifted_stages else ())
     defects = []
 
@@ -379,29 +600,49 @@ def shooting_interval(
         defects.append(stage - formula)
         return stage
 
-    def rate(state, s):
-        z, u, scaling = physical(state, s)
-        time = duration * scaling.time_scale * (tau0 + s * width)
-        f, running = model.dynamics(time, z, u, p)
-        factor = duration * scaling.time_scale * width
-        span_per_cost = scaling.time_scale / scaling.cost_scale  # 1 for a model in time
-        return factor * f / scaling.state_scale, duration * width * span_per_cost * running
-
-    shot, cost, _ = rk4(rate, start, substeps, point if lifted_stages else None)
+    shot, cost, _ = rk4(interval.rate, start, substeps, point if lifted_stages else None)
     outputs = [end - shot, *([ca.vertcat(*defects)] if lifted_stages else [])]
-    for zeta, s in ((start, 0.0), (end, 1.0)) if path_constraints else ():
-        z, u, scaling = physical(zeta, s)
-        args = (
-            duration * scaling.time_scale * (tau0 + s * width),
-            model.states.split(z),
-            model.controls.split(u),
-            model.parameters.split(p),
-        )
-        outputs.append(ca.vertcat(*(c.expression(*args) for c in path_constraints)))
-    inputs = [start, end, lifted, coefficients, duration, p, tau0, width]
+    if path_constraints:
+        outputs += interval.paths(path_constraints, start, end)
+    inputs = [start, end, lifted, *interval.data]
     constraints = ca.vertcat(*outputs)
     function = ca.Function("shoot_interval", inputs, [constraints, cost])
     return ShootingInterval(function, interval_derivatives(inputs, constraints, cost))
+
+
+@bounded_cache
+def cvodes_interval(
+    model: OptimalControlModel, roots: tuple[float, ...], abstol: float, reltol: float
+) -> ca.Function:
+    """One interval of ``model`` by SUNDIALS CVODES (BDF, adaptive) over the local time
+    ``s ∈ [0, 1]``: ``(x0 = ζ_k, p = [U_k, Θ, p, τ_k, h_k]) -> (xf, qf)``, ``qf`` the
+    interval's ``∫ L ds / t_ref`` as a quadrature in the error test (as in the glide's
+    :func:`~brach_ocp.methods.multiple_shooting.interval_integrator`)."""
+    state, clock = ca.SX.sym("z0", len(model.states)), ca.SX.sym("s")
+    interval = IntervalSymbols.of(model, roots)
+    rate, running = interval.rate(state, clock)
+    dae = {"x": state, "t": clock, "p": ca.vertcat(*interval.data), "ode": rate, "quad": running}
+    options = {
+        "abstol": abstol,
+        "reltol": reltol,
+        "quad_err_con": True,
+        "disable_internal_warnings": True,
+        "show_eval_warnings": False,
+    }
+    return ca.integrator(f"shoot_cvodes_{model.name}", "cvodes", dae, 0, 1, options)
+
+
+@bounded_cache
+def node_paths(
+    model: OptimalControlModel, path_constraints: tuple[PathConstraint, ...], roots: tuple
+) -> ca.Function:
+    """``(ζ_k, ζ_{k+1}, U_k, Θ, p, τ_k, h_k) ->`` the path constraints of one interval at its
+    first node and at its last, stacked (those of :func:`shooting_interval`)."""
+    nz = len(model.states)
+    start, end = ca.SX.sym("z0", nz), ca.SX.sym("z1", nz)
+    interval = IntervalSymbols.of(model, roots)
+    values = ca.vertcat(*interval.paths(path_constraints, start, end))
+    return ca.Function("node_paths", [start, end, *interval.data], [values])
 
 
 @bounded_cache
@@ -425,9 +666,12 @@ class OcpMultipleShootingMethod:
         initial_guess: Solution | None,
     ) -> Solution:
         """Solve on doubling meshes from ``options.intervals`` until two levels agree to
-        ``options.accuracy`` (:func:`~brach_ocp.methods.ocp_common.refinement`)."""
+        ``options.accuracy`` (:func:`~brach_ocp.methods.ocp_common.refinement`); with
+        ``options.mesh = "refined"`` each finer level places its intervals where the coarser
+        level's re-simulation found the local error
+        (:func:`~brach_ocp.methods.ladder.level_mesh`), as the collocation does."""
 
-        def attempt(intervals: int, coarse: Solution | None, tol: float) -> Solution:
+        def transcription(intervals: int, tol: float) -> OcpMultipleShooting:
             grid = ShootingGrid(
                 intervals,
                 options.control_points,
@@ -435,8 +679,23 @@ class OcpMultipleShootingMethod:
                 options.lifted,
                 tol,
                 options.max_iter,
+                options.control,
+                options.integrator,
+                options.abstol,
+                options.reltol,
             )
-            transcription = ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
-            return transcription.solve(problem, initial_guess, coarse)
+            return ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
+
+        def attempt(intervals: int, coarse: Solution | None, tol: float) -> Solution:
+            level = transcription(intervals, tol)
+            if options.mesh == "uniform":
+                return level.solve(problem, initial_guess, coarse)
+            solved_at = options.tol if coarse is None else coarse.stats["ipopt_tol"]
+
+            def coarser(n: int) -> FlooredIndicator:
+                return FlooredIndicator(transcription(n, solved_at), options.accuracy / n)
+
+            mesh = level_mesh(level, initial_guess, coarse, coarser, ERROR_ORDER)
+            return level.solve(problem, initial_guess, coarse, mesh)
 
         return refinement(problem, options, options.intervals, attempt)
