@@ -22,11 +22,11 @@ from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import (
     GLIDE_MU_ORACLE,
     check_direct_result,
-    lagrange_matrix,
     multiplier_from_costate,
     resimulation_error,
 )
 from brach_ocp.methods.ipopt import failed_nlp
+from brach_ocp.methods.lagrange import lagrange_matrix
 from brach_ocp.methods.ocp_collocation import CollocationGrid, ocp_collocation
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form

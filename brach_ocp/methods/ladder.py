@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -16,10 +16,6 @@ from brach_ocp.methods.ipopt import ABORTED, time_budget, time_left
 from brach_ocp.model.forms import preferred_forms
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Attempt, Solution, Status
-
-if TYPE_CHECKING:
-    from brach_ocp.methods.direct import DirectTranscription
-
 
 #: Largest relative change of the final time by re-simulation that the grid asked for
 #: (``accuracy = 0``) may show and still be its answer: the grid resolves the path to two
@@ -380,7 +376,7 @@ def _attempt_record(form: str, intervals: int, solution: Solution) -> Attempt:
 
 
 def level_mesh(
-    transcription: DirectTranscription,
+    transcription: Any,
     warm: Solution | None,
     coarse: Solution | None,
     coarser: Callable[[int], Any],

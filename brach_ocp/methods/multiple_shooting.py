@@ -7,7 +7,10 @@ parameter, uniform on the first level). On interval ``k`` the states start from 
 constant or linear between its values at the nodes; the running cost (the flight-time
 integrand (16), scaled) is integrated with them as a quadrature. Continuity
 ``X_{k+1} = Φ_k(X_k, U)`` closes the NLP; its multipliers estimate the costates
-(docs/model.md §5: ``p_v = -λ v``).
+(docs/model.md §5: ``p_v = -λ v``). The NLP is the multiple shooting of any model
+(:mod:`~brach_ocp.methods.ocp_multiple_shooting`) applied to the form's model, as
+:func:`~brach_ocp.model.glide_ocp.form_ocp_problem` poses the glide; this module reads its
+solution in the glide's terms.
 
 The solved control is re-simulated from the initial state (:mod:`resimulation`) to verify the
 path (``v > 0`` everywhere) and estimate the final-time error; the grid is doubled until the
@@ -20,31 +23,28 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Literal
 
-import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
+    GLIDE_MU_ORACLE,
     DirectOptions,
-    DirectTranscription,
     check_direct_result,
-    fixed_node_bounds,
     multiplier_from_costate,
-    packed_box,
     resimulation_error,
 )
-from brach_ocp.methods.integration import rk4
 from brach_ocp.methods.ipopt import NlpResult, failed_nlp
 from brach_ocp.methods.ladder import level_mesh, refinement_ladder
-from brach_ocp.methods.layout import Layout
-from brach_ocp.methods.ocp_multiple_shooting import OcpMultipleShootingMethod
+from brach_ocp.methods.ocp_multiple_shooting import OcpMultipleShootingMethod, ocp_multiple_shooting
+from brach_ocp.methods.ocp_multiple_shooting import ShootingGrid as OcpShootingGrid
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
+from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, WarmStart
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 
 @dataclass(frozen=True)
@@ -102,133 +102,96 @@ class ShootingGrid:
         return np.array([0.0, 1.0]) if self.control == "linear" else np.array([0.5])
 
 
-def interval_integrator(form: Form, grid: ShootingGrid) -> ca.Function:
-    """Flow of one interval: ``(x0 = X_k, p = [U knots, T, h, problem p]) -> (xf, qf)``.
-
-    The time ``s ∈ [0, 1]`` is the interval-local time; ``dX/ds = h dX/dτ`` and the
-    quadrature ``qf`` is the interval's share of the scaled cost ``J`` (16), ``h`` its width.
-    ``rk``: :func:`~brach_ocp.methods.integration.rk4` in SX, so that the NLP is one SX graph;
-    ``cvodes``: CASADi's CVODES, a black box with its own sensitivities.
-    """
-    h = ca.SX.sym("h")
-    knots = ca.SX.sym("U", len(grid.roots))
-    states = ca.SX.sym("X", form.n_states)
-    duration, parameters = ca.SX.sym("T"), form.model.parameters.symbol("p")
-    inputs = ca.vertcat(knots, duration, h, parameters)
-    dynamics = form.dynamics()
-
-    def rates(state, clock):
-        rate, running = dynamics(
-            state, knots[0] + clock * (knots[-1] - knots[0]), duration, parameters
+    def shooting_grid(self) -> OcpShootingGrid:
+        """The same grid for the multiple shooting of any model: the linear control is its
+        continuous control through two values per interval, the constant one its single
+        value at the midpoint; the glide's barrier oracle (:data:`GLIDE_MU_ORACLE`)."""
+        control = ("continuous", 2) if self.control == "linear" else ("points", 1)
+        return OcpShootingGrid(
+            self.intervals,
+            control[1],
+            self.steps,
+            False,
+            self.tol,
+            self.max_iter,
+            control[0],
+            self.integrator,
+            self.abstol,
+            self.reltol,
+            GLIDE_MU_ORACLE,
         )
-        return h * rate, h * running
-
-    name = f"shoot_{form.name}_{form.time_model.name}"
-    if grid.integrator == "rk":
-        end, cost, _ = rk4(rates, states, grid.steps)
-        return ca.Function(name, [states, inputs], [end, cost], ["x0", "p"], ["xf", "qf"])
-    clock = ca.SX.sym("s")
-    rate, running = rates(states, clock)
-    dae = {"x": states, "t": clock, "p": inputs, "ode": rate, "quad": running}
-    # Without quad_err_con CVODES leaves the quadrature out of its error test (inaccurate cost).
-    cvodes = {
-        "abstol": grid.abstol,
-        "reltol": grid.reltol,
-        "quad_err_con": True,
-        "disable_internal_warnings": True,
-        "show_eval_warnings": False,
-    }
-    return ca.integrator(name, "cvodes", dae, 0, 1, cvodes)
 
 
-class MultipleShootingTranscription(DirectTranscription):
-    """The multiple-shooting NLP of one form and grid; parameters ``p`` carry the problem data.
+def _shooting_of_form(solution: Solution | None, form: str) -> bool:
+    """Whether ``solution`` is a multiple-shooting solution of ``form`` (scaled samples)."""
+    return (
+        solution is not None
+        and solution.warm_start is not None
+        and solution.warm_start.form == form
+        and "scaled" in solution.extras
+    )
 
-    Variables: the states at the ``N + 1`` nodes, the control knots (``N + 1`` node values for
-    linear control, ``N`` interval values for constant control) and the scaled duration ``T``.
-    Constraints: continuity of the states at the ``N`` interval ends.
+
+class MultipleShootingTranscription:
+    """The multiple-shooting NLP of one form and grid, read in the glide's terms.
+
+    The NLP is the multiple shooting of any model
+    (:class:`~brach_ocp.methods.ocp_multiple_shooting.OcpMultipleShooting`) of the form's
+    model, posed by :func:`~brach_ocp.model.glide_ocp.form_ocp_problem`: the states at the
+    ``N + 1`` nodes, the control knots (``N + 1`` node values for linear control, ``N``
+    interval values for constant control) and the scaled duration ``T``, continuity at the
+    interval ends. This class adds the re-simulation estimate, the statuses, the samples and
+    ``λ``.
     """
 
     def __init__(self, form: Form, grid: ShootingGrid) -> None:
         self.form, self.grid = form, grid
         n = grid.intervals
-        symbol = ca.SX.sym if grid.integrator == "rk" else ca.MX.sym  # CVODES needs MX
-        n_knots = n + 1 if grid.control == "linear" else n
-        variables = self.variables = Layout()
-        nodes = variables.add_expression("nodes", symbol("nodes", form.n_states, n + 1))
-        controls = variables.add_expression("controls", symbol("controls", 1, n_knots))
-        duration = variables.add_expression("duration", symbol("duration", 1, 1))
-        parameters = symbol("p", len(form.model.parameters))
-        mesh = symbol("mesh", 1, n)
-        self._flow = interval_integrator(form, grid).map(n)
-        ends, running = self._shoot(nodes, controls, duration, parameters, mesh)
-        self.constraints = Layout()
-        self.constraints.add_expression("continuity", nodes[:, 1:] - ends)
-        self._finish(ca.sum2(running), ca.vertcat(parameters, mesh.T), grid.tol, grid.max_iter)
+        self.nlp = ocp_multiple_shooting(form.model, (), grid.shooting_grid())
+        self.variables, self.constraints = self.nlp.variables, self.nlp.constraints
         interval = interval_resimulator(form, grid.roots)
         self._resimulate, self._local = interval.mapaccum(n), interval.map(n)
+
+    @property
+    def key(self) -> tuple:
+        """Identity of the NLP (that of the multiple shooting of the form's model)."""
+        return self.nlp.key
+
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this NLP."""
+        return self.nlp.matching_start(warm)
+
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default): warm from
+        ``warm`` if it came from this NLP, else from the ``coarse`` level of this form
+        interpolated, else the cycloid (docs/model.md §6)."""
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        source = coarse if _shooting_of_form(coarse, self.form.name) else None
+        start = warm if self.matching_start(warm) is not None else None
+        posed = form_ocp_problem(problem, self.form.name)
+        result, mesh = self.nlp.run(posed, start, source, mesh)
+        return self._solution(problem, method, result, mesh)
 
     def _knots(self, controls):
         """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""
         if self.grid.control == "constant":
             return controls
-        return ca.vertcat(controls[:, :-1], controls[:, 1:])
-
-    def _shoot(self, nodes, controls, duration, parameters, mesh):
-        """End states and cost shares of all intervals (symbolic or numeric)."""
-        n = self.grid.intervals
-        inputs = ca.vertcat(
-            self._knots(controls),
-            ca.repmat(duration, 1, n),
-            ca.reshape(mesh, 1, n),
-            ca.repmat(parameters, 1, n),
-        )
-        result = self._flow(x0=nodes[:, :n], p=inputs)
-        return result["xf"], result["qf"]
+        return np.vstack([controls[:, :-1], controls[:, 1:]])
 
     def tau_nodes(self, mesh: np.ndarray) -> np.ndarray:
         """Scaled positions of the nodes of ``mesh``."""
         nodes = np.concatenate([[0.0], np.cumsum(mesh)])
         nodes[-1] = 1.0
         return nodes
-
-    def tau_controls(self, mesh: np.ndarray) -> np.ndarray:
-        """Scaled positions of the control knots: the nodes, or the interval midpoints."""
-        nodes = self.tau_nodes(mesh)
-        return nodes if self.grid.control == "linear" else 0.5 * (nodes[:-1] + nodes[1:])
-
-    def bounds(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds, with the boundary conditions as fixed node values."""
-        b = fixed_node_bounds(self.form, problem, self.grid.intervals)
-        return packed_box(self.variables, {k: b[k] for k in ("nodes", "controls", "duration")})
-
-    def initial_guess(self, problem: Problem, mesh: np.ndarray, coarse: Solution | None):
-        """A start on ``mesh``: the ``coarse`` level interpolated, or the frictionless cycloid
-        at the nodes and control knots."""
-        n = self.grid.intervals
-        tau = np.concatenate([self.tau_nodes(mesh), self.tau_controls(mesh)])
-        if coarse is None:
-            states, controls, duration = self.form.guess(problem, tau)
-        else:
-            states, controls, duration = _coarse_transcription(self, coarse).sample(coarse, tau)
-        blocks = {"nodes": states[:, : n + 1], "controls": controls[:, n + 1 :]}
-        return self.variables.pack({**blocks, "duration": duration})
-
-    def sample(self, solution: Solution, tau: np.ndarray) -> tuple:
-        """Scaled states, controls and duration of ``solution`` (of this grid) at ``tau``."""
-        blocks = self.variables.unpack(solution.warm_start.w)
-        nodes, knots = (
-            self.tau_nodes(solution.warm_start.mesh),
-            self.tau_controls(solution.warm_start.mesh),
-        )
-        states = np.vstack([np.interp(tau, nodes, row) for row in blocks["nodes"]])
-        controls = np.interp(tau, knots, blocks["controls"][0])[None, :]
-        return states, controls, float(blocks["duration"][0, 0])
-
-    @property
-    def key(self) -> tuple:
-        """Identity of this transcription (form, model and grid)."""
-        return ("multiple_shooting", self.form.name, self.form.time_model, self.grid)
 
     def error_estimate(self, problem: Problem, result: NlpResult, mesh) -> tuple[float, float]:
         """Relative final-time error estimate and lowest re-simulated scaled speed.
@@ -241,7 +204,7 @@ class MultipleShootingTranscription(DirectTranscription):
             np.array(value)
             for value in self._resimulate(
                 blocks["nodes"][:, 0],
-                np.array(self._knots(ca.DM(blocks["controls"]))),
+                self._knots(blocks["controls"]),
                 blocks["duration"],
                 problem.parameters,
                 mesh,
@@ -257,7 +220,7 @@ class MultipleShootingTranscription(DirectTranscription):
         blocks = self.variables.unpack(solution.warm_start.w)
         local_end, _, _ = self._local(
             blocks["nodes"][:, :n],
-            np.array(self._knots(ca.DM(blocks["controls"]))),
+            self._knots(blocks["controls"]),
             blocks["duration"],
             solution.problem.parameters,
             solution.warm_start.mesh,
@@ -273,7 +236,7 @@ class MultipleShootingTranscription(DirectTranscription):
         status, message = check_direct_result(
             self.form, result, free_speeds, blocks["controls"], lowest
         )
-        samples = self._samples(problem, blocks, mesh)
+        samples = self._samples(problem, result, mesh)
         samples["lam"] = self._multiplier(problem, result, samples["v"])
         grid = self.grid
         return Solution(
@@ -294,26 +257,44 @@ class MultipleShootingTranscription(DirectTranscription):
             warm_start=WarmStart(
                 self.key, result.w, result.lam_w, result.lam_g, self.form.name, mesh
             ),
+            extras={
+                "scaled": {
+                    "tau": self.tau_nodes(mesh),
+                    "states": blocks["nodes"],
+                    "controls": self._node_controls(blocks["controls"]),
+                    "duration": float(blocks["duration"][0, 0]),
+                },
+            },
             **samples,
         )
 
-    def _samples(self, problem: Problem, blocks, mesh) -> dict[str, np.ndarray]:
-        """Physical samples at the nodes; ``t`` from the interval quadratures in the graph form.
+    def _samples(self, problem: Problem, result: NlpResult, mesh) -> dict[str, np.ndarray]:
+        """Physical samples at the nodes; ``t`` from the NLP's interval costs in the graph form.
 
         With constant control, the slope at a node is that of the interval starting there.
         """
-        tau = self.tau_nodes(mesh)
-        duration = float(blocks["duration"][0, 0])
-        controls = node_controls = blocks["controls"]
-        if self.grid.control == "constant":
-            node_controls = np.hstack([controls, controls[:, -1:]])
-        physical = self.form.unscale(problem, tau, blocks["nodes"], node_controls, duration)
+        blocks = self.variables.unpack(result.w)
+        physical = self.form.unscale(
+            problem,
+            self.tau_nodes(mesh),
+            blocks["nodes"],
+            self._node_controls(blocks["controls"]),
+            float(blocks["duration"][0, 0]),
+        )
         if "t" not in physical:
-            shares = self._shoot(blocks["nodes"], controls, duration, problem.parameters, mesh)[1]
-            times = np.array(shares).ravel() * self.form.time_scale(problem)
+            parameters = np.concatenate([problem.parameters, mesh])
+            shares = np.array(self.nlp.interval_costs(result.w, parameters)).ravel()
+            times = shares * self.form.time_scale(problem)
             physical["t"] = np.concatenate([[0.0], np.cumsum(times)])
         physical.pop("theta", None)
         return physical
+
+    def _node_controls(self, controls: np.ndarray) -> np.ndarray:
+        """The scaled control at the nodes: the knots, or each interval's constant value (the
+        last one's at the end)."""
+        if self.grid.control == "constant":
+            return np.hstack([controls, controls[:, -1:]])
+        return controls
 
     def _multiplier(self, problem: Problem, result: NlpResult, speeds: np.ndarray) -> np.ndarray:
         """``λ = -p_v / v`` at the nodes from the continuity multipliers (docs/model.md §5).
@@ -375,10 +356,3 @@ class MultipleShooting:
 #: Order in ``h`` of the local error the mesh refinement equidistributes (RK4: ``h⁵``).
 ERROR_ORDER = 5
 
-
-def _coarse_transcription(
-    transcription: MultipleShootingTranscription, coarse: Solution
-) -> MultipleShootingTranscription:
-    """The transcription that solved ``coarse``: that of ``transcription`` on fewer intervals."""
-    grid = replace(transcription.grid, intervals=len(coarse.warm_start.mesh))
-    return multiple_shooting_transcription(transcription.form.time_model, grid)

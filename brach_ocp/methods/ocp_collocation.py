@@ -49,6 +49,7 @@ from brach_ocp.methods.ipopt import (
     warm_or_cold,
 )
 from brach_ocp.methods.ladder import level_mesh
+from brach_ocp.methods.lagrange import lagrange_basis
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_common import (
     EXACT_BOUNDS,
@@ -57,7 +58,6 @@ from brach_ocp.methods.ocp_common import (
     final_time,
     first_guess,
     interval_misses,
-    lagrange_basis,
     refinement,
     with_neighbours,
 )

@@ -169,18 +169,6 @@ def final_time(problem: OcpProblem, span: float, cost: float) -> float:
     return span if problem.model.original is problem.model else cost
 
 
-def lagrange_basis(roots: tuple[float, ...], s: Any) -> list:
-    """``ℓ_j(s)`` of the Lagrange basis on ``roots`` (one root: the constant 1)."""
-    basis = []
-    for j, root in enumerate(roots):
-        value = 1
-        for m, other in enumerate(roots):
-            if m != j:
-                value = value * (s - other) / (root - other)
-        basis.append(value)
-    return basis
-
-
 def resimulate(
     problem: OcpProblem,
     roots: tuple[float, ...],

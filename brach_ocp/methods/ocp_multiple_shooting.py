@@ -38,6 +38,7 @@ CVODES they are CasADi's, through the integrator's sensitivities.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import casadi as ca
@@ -53,12 +54,14 @@ from brach_ocp.methods.interval_derivatives import (
 from brach_ocp.methods.ipopt import (
     COLD,
     WARM,
+    NlpResult,
     Solvers,
     failed_nlp,
     matching_start,
     warm_or_cold,
 )
 from brach_ocp.methods.ladder import level_mesh
+from brach_ocp.methods.lagrange import lagrange_basis
 from brach_ocp.methods.layout import Layout
 from brach_ocp.methods.ocp_collocation import FlooredIndicator
 from brach_ocp.methods.ocp_common import (
@@ -68,7 +71,6 @@ from brach_ocp.methods.ocp_common import (
     final_time,
     first_guess,
     interval_misses,
-    lagrange_basis,
     refinement,
     with_neighbours,
 )
@@ -119,6 +121,10 @@ class OcpMultipleShootingOptions(BudgetOptions):
         NLP derivatives are CasADi's through its sensitivities.
     abstol, reltol : float
         CVODES absolute and relative tolerances (``integrator="cvodes"`` only).
+    mu_oracle : {"quality-function", "probing"}
+        Ipopt's oracle of the adaptive barrier parameter, as for
+        :class:`~brach_ocp.methods.ocp_collocation.OcpCollocationOptions` (the glide solves in
+        fewer iterations with probing).
     """
 
     intervals: int = bounded(20, 1, 5000)
@@ -135,6 +141,7 @@ class OcpMultipleShootingOptions(BudgetOptions):
     integrator: Literal["rk", "cvodes"] = "rk"
     abstol: float = bounded(1e-12, 1e-16, 1e-2)
     reltol: float = bounded(1e-12, 1e-16, 1e-2)
+    mu_oracle: Literal["quality-function", "probing"] = "quality-function"
 
     def __post_init__(self) -> None:
         where = "of method 'multiple_shooting'"
@@ -165,6 +172,7 @@ class ShootingGrid:
     integrator: str = "rk"
     abstol: float = 1e-12
     reltol: float = 1e-12
+    mu_oracle: str = "quality-function"
 
 
 def control_roots(points: int, control: str = "points") -> tuple[float, ...]:
@@ -233,11 +241,19 @@ class OcpMultipleShooting:
             g.add_expression(name, rows[first : first + count, :])
             first += count
         nlp = {"x": v.vector, "p": ca.vertcat(p, mesh.T), "f": ca.sum2(costs), "g": g.vector}
-        options = dict(EXACT_BOUNDS)  # with CVODES, CasADi's derivatives (its sensitivities)
+        # with CVODES, CasADi's derivatives (its sensitivities)
+        options = EXACT_BOUNDS | {"ipopt.mu_oracle": grid.mu_oracle}
         if interval is not None:
             symbols, layouts = (nlp["x"], nlp["p"]), (v, g)
             options |= nlp_derivatives(symbols, interval.derivatives, arguments, layouts, THREADS)
         self._solvers = Solvers("ocp_shooting", nlp, grid.tol, grid.max_iter, options, owner=self)
+        self._cost_graph = (nlp["x"], nlp["p"], costs)
+
+    @cached_property
+    def interval_costs(self) -> ca.Function:
+        """``(w, p) -> `` each interval's share of the scaled cost, as the NLP computes it."""
+        w, p, costs = self._cost_graph
+        return ca.Function("interval_costs", [w, p], [costs])
 
     def _cvodes_rows(self, arguments: tuple) -> tuple[ca.MX, ca.MX]:
         """The intervals' constraint rows and costs (as :func:`shooting_interval`'s) with
@@ -387,6 +403,20 @@ class OcpMultipleShooting:
     ) -> Solution:
         """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default), warm
         started as in the collocation transcription."""
+        result, mesh = self.run(problem, warm, coarse, mesh)
+        if not result.stats["solver_success"]:
+            return failed_nlp(problem, self.method, result)
+        return self._solution(problem, result, mesh)
+
+    def run(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> tuple[NlpResult, np.ndarray]:
+        """The Ipopt call of :meth:`solve` and the mesh it solved on (the glide's forms read
+        the result in their own terms, :mod:`~brach_ocp.methods.multiple_shooting`)."""
         n = self.grid.intervals
         mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
         lbx, ubx, lbg, ubg = self._bounds(problem)
@@ -397,10 +427,7 @@ class OcpMultipleShooting:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
             arguments["x0"] = self.guess(problem, coarse or warm, mesh)
-        result = warm_or_cold(self._solvers, arguments, COLD if start is None else WARM)
-        if not result.stats["solver_success"]:
-            return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result, mesh)
+        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Scaled controls at the nodes (each interval's at its start, the last at its end;
@@ -616,8 +643,8 @@ def cvodes_interval(
 ) -> ca.Function:
     """One interval of ``model`` by SUNDIALS CVODES (BDF, adaptive) over the local time
     ``s ∈ [0, 1]``: ``(x0 = ζ_k, p = [U_k, Θ, p, τ_k, h_k]) -> (xf, qf)``, ``qf`` the
-    interval's ``∫ L ds / t_ref`` as a quadrature in the error test (as in the glide's
-    :func:`~brach_ocp.methods.multiple_shooting.interval_integrator`)."""
+    interval's ``∫ L ds / t_ref`` as a quadrature in CVODES's error test (``quad_err_con``:
+    without it the cost is left out of the test and inaccurate)."""
     state, clock = ca.SX.sym("z0", len(model.states)), ca.SX.sym("s")
     interval = IntervalSymbols.of(model, roots)
     rate, running = interval.rate(state, clock)
@@ -683,6 +710,7 @@ class OcpMultipleShootingMethod:
                 options.integrator,
                 options.abstol,
                 options.reltol,
+                options.mu_oracle,
             )
             return ocp_multiple_shooting(problem.model, problem.path_constraints, grid)
 

@@ -15,8 +15,8 @@ import casadi as ca
 import numpy as np
 
 from brach_ocp.cache import bounded_cache
-from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.methods.integration import rk4
+from brach_ocp.methods.lagrange import lagrange_matrix
 from brach_ocp.model.forms import FORMS, Form
 from brach_ocp.model.ocp import OptimalControlModel
 

@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from brach_ocp.methods.multiple_shooting import ShootingGrid
 from brach_ocp.methods.ocp_collocation import CollocationGrid
 from brach_ocp.methods.ocp_multiple_shooting import ShootingGrid as OcpShootingGrid
 from brach_ocp.methods.spline import SplineOptions
@@ -49,7 +48,7 @@ FORMAT = "brach-ocp warm start 1"
 _CLASSES = {
     **{
         cls.__name__: cls
-        for cls in (Solution, Attempt, WarmStart, ShootingGrid, SplineOptions, Cycloid)
+        for cls in (Solution, Attempt, WarmStart, SplineOptions, Cycloid)
     },
     "CollocationGrid": CollocationGrid,
     "OcpShootingGrid": OcpShootingGrid,
