@@ -1,9 +1,9 @@
 """What the direct methods for any :class:`~brach_ocp.model.ocp_problem.OcpProblem` share.
 
 Scaling by the model's declared references (docs/model.md §9), box bounds with the fixed ends,
-the linear first guess, re-simulation of a solved control (by the RK4 of every direct method)
-and its per-interval misses, and the refinement ladder that doubles the intervals until the
-final time settles.
+the linear first guess, re-simulation of a solved control (by the RK4 of every direct method),
+its per-interval misses and its densely sampled path, and the refinement ladder that doubles
+the intervals until the final time settles.
 
 Every transcription works in scaled variables ``ζ = (z - offset) / scale`` and the scaled
 duration ``Θ = s_f / s_ref`` over ``τ = s / s_f ∈ [0, 1]``, so ``dζ/dτ = Θ s_ref f / scale``,
@@ -21,12 +21,18 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.methods.ladder import refinement_ladder, termination_error
-from brach_ocp.methods.resimulation import chained_model_resimulator, model_interval_resimulator
+from brach_ocp.methods.resimulation import (
+    DENSE_POINTS,
+    chained_model_resimulator,
+    dense_model_resimulator,
+    model_interval_resimulator,
+)
 from brach_ocp.model.checks import shown
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution, Status
+from brach_ocp.solution import INDEPENDENT, Solution, Status
 
 
 @dataclass(frozen=True)
@@ -202,6 +208,62 @@ def resimulate(
         np.asarray(first, dtype=float), *_interval_data(problem, controls, duration, mesh)
     )
     return np.array(ends)[:, -1]
+
+
+def simulated_path(solution: Solution, points: int = DENSE_POINTS) -> dict[str, np.ndarray]:
+    """The path of a direct ``solution`` integrated again from its initial state under its
+    solved control, sampled densely: what :func:`verified` integrates to the end, at the end
+    of each of ``points`` RK4 steps per interval
+    (:func:`~brach_ocp.methods.resimulation.dense_model_resimulator`).
+
+    Parameters
+    ----------
+    solution : Solution
+        A solution of an :class:`OcpProblem` by a direct method, with
+        ``extras["verification"]`` (:func:`verified`).
+    points : int
+        Samples (RK4 steps) per interval.
+
+    Returns
+    -------
+    dict
+        ``t`` (the independent variable), every state and every control (the solved control
+        polynomial) by name, in the model's units: ``points × intervals + 1`` samples, the first
+        the solution's initial state itself.
+
+    Raises
+    ------
+    ValueError
+        For a solution without ``extras["verification"]`` (not by a direct method, or failed
+        before a solution).
+    """
+    data = solution.extras.get("verification")
+    if data is None:
+        raise ValueError(f"simulated_path: {solution.method} gave no control to re-simulate")
+    problem, roots, controls = solution.problem, data["roots"], data["controls"]
+    intervals, scaling = controls.shape[0], Scaling.numeric(problem)
+    inputs = _interval_data(problem, controls, data["duration"], data.get("mesh"))
+    dense = dense_model_resimulator(problem.model, roots, intervals, points)
+    steps = np.array(dense(np.asarray(data["first"], dtype=float), *inputs)[3])
+    scaled = np.column_stack([data["first"], steps])
+    states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * scaled
+    local = np.arange(points + 1) / points
+    starts, widths = inputs[1].ravel(), inputs[2].ravel()
+    times = np.concatenate([[0.0], (starts[:, None] + widths[:, None] * local[1:]).ravel()])
+    samples = {INDEPENDENT: times} | dict(zip(problem.model.states, states, strict=True))
+    return samples | _control_path(problem, roots, controls, local)
+
+
+def _control_path(
+    problem: OcpProblem, roots: tuple[float, ...], controls: np.ndarray, local: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Each control by name at the interval-local times ``local`` (``0`` and the ends of the
+    steps) of every interval: its Lagrange polynomial on ``roots``, the first interval's value
+    at ``0`` first, then each interval's at the ends of its steps."""
+    basis = lagrange_matrix(np.asarray(roots, dtype=float), local)
+    values = np.einsum("nud,sd->uns", controls, basis)
+    path = np.concatenate([values[:, 0, :1], values[:, :, 1:].reshape(values.shape[0], -1)], axis=1)
+    return dict(zip(problem.model.controls, path, strict=True))
 
 
 def interval_misses(

@@ -1,10 +1,13 @@
-"""Re-simulation of a direct solution from its control, for verification and error estimates.
+"""Re-simulation of a direct solution from its control, for verification, error estimates and
+the re-simulated path drawn over a solution.
 
 One builder (:func:`rk4_resimulator`) serves the glide's forms and every other model. The
 collocated control polynomial of each interval is integrated again with classical RK4
 (:func:`~brach_ocp.methods.integration.rk4`) on a fine sub-grid, from the initial state only
 (no reset at the nodes). The mismatch between the re-simulated and the transcribed cost and
-end state estimates the discretization error.
+end state estimates the discretization error; the states at the ends of the RK4 steps
+(:func:`dense_model_resimulator`) sample the re-simulated path densely
+(:func:`~brach_ocp.methods.ocp_common.simulated_path`).
 """
 
 from __future__ import annotations
@@ -56,8 +59,10 @@ def rk4_resimulator(
     data: dict[str, ca.SX],
     rates: Callable,
     substeps: int = SUBSTEPS,
+    dense: bool = False,
 ) -> ca.Function:
-    """One interval ``(X, U, *data) -> (X_end, J, lowest)`` by :func:`rk4` in ``substeps`` steps.
+    """One interval ``(X, U, *data) -> (X_end, J, lowest[, X_steps])`` by :func:`rk4` in
+    ``substeps`` steps.
 
     Parameters
     ----------
@@ -74,12 +79,15 @@ def rk4_resimulator(
         ``rates(X, u, s) -> (dX/ds, dJ/ds)`` in the symbols of ``data``.
     substeps : int
         RK4 steps in the interval.
+    dense : bool
+        Whether to output ``X_steps`` too: the state at the end of each step
+        (``n_states × substeps``).
 
     Returns
     -------
     casadi.Function
-        With outputs the end state, the cost ``J`` and the least last state at the step ends
-        (the speed of the glide: ``v -> 0`` shows there).
+        With outputs the end state, the cost ``J``, the least last state at the step ends
+        (the speed of the glide: ``v -> 0`` shows there) and, if ``dense``, ``X_steps``.
     """
     states = ca.SX.sym("X", n_states)
     controls = ca.SX.sym("U", n_controls * len(roots))
@@ -94,12 +102,16 @@ def rk4_resimulator(
         return rates(x, at_times[:, round(s * 2 * substeps)], s)
 
     end, cost, ends = rk4(control_rates, states, substeps)
+    steps = ca.horzcat(*ends)
+    outputs = {"X_end": end, "J": cost, "lowest": ca.mmin(steps[-1, :])}
+    if dense:
+        outputs["X_steps"] = steps
     return ca.Function(
         name,
         [states, controls, *data.values()],
-        [end, cost, ca.mmin(ca.horzcat(*ends)[-1, :])],
+        list(outputs.values()),
         ["X", "U", *data],
-        ["X_end", "J", "lowest"],
+        list(outputs),
     )
 
 
@@ -110,13 +122,25 @@ def rk4_resimulator(
 MODEL_SUBSTEPS = 16
 
 
+#: RK4 steps per interval of the dense re-simulation (:func:`dense_model_resimulator`), each
+#: step's end a sample of the path: more than :data:`MODEL_SUBSTEPS`, so the path is at least
+#: as accurate as the verification's end state.
+DENSE_POINTS = 20
+
+
 @bounded_cache
-def model_interval_resimulator(model: OptimalControlModel, roots: tuple[float, ...]) -> ca.Function:
-    """One interval of any model by :func:`rk4_resimulator`:
-    ``(X = ζ, U, t0, dt, p, offset, scale) -> (X_end, J, lowest)``.
+def model_interval_resimulator(
+    model: OptimalControlModel,
+    roots: tuple[float, ...],
+    substeps: int = MODEL_SUBSTEPS,
+    dense: bool = False,
+) -> ca.Function:
+    """One interval of any model by :func:`rk4_resimulator` in ``substeps`` steps:
+    ``(X = ζ, U, t0, dt, p, offset, scale) -> (X_end, J, lowest[, X_steps])``.
 
     ``U`` (``n_u × d``, column-major) are the control values at ``roots`` of the interval's
-    local time ``s ∈ [0, 1]``; ``dζ/ds = Δt f(t0 + Δt s, offset + scale ζ, u, p) / scale``.
+    local time ``s ∈ [0, 1]``; ``dζ/ds = Δt f(t0 + Δt s, offset + scale ζ, u, p) / scale``;
+    ``dense`` adds the state at each step's end (``X_steps``).
     """
     nz = len(model.states)
     data = {
@@ -133,7 +157,7 @@ def model_interval_resimulator(model: OptimalControlModel, roots: tuple[float, .
         return rate(zeta, u, s, *data.values()), 0
 
     name = f"resimulate_{model.name}"
-    return rk4_resimulator(name, nz, len(model.controls), roots, data, rates, MODEL_SUBSTEPS)
+    return rk4_resimulator(name, nz, len(model.controls), roots, data, rates, substeps, dense)
 
 
 def _model_rate(model: OptimalControlModel, data: dict[str, ca.SX]) -> ca.Function:
@@ -158,3 +182,13 @@ def chained_model_resimulator(
     """:func:`model_interval_resimulator` over ``intervals`` chained intervals (``mapaccum``),
     built once per model, roots and number of intervals."""
     return model_interval_resimulator(model, roots).mapaccum(intervals)
+
+
+@bounded_cache
+def dense_model_resimulator(
+    model: OptimalControlModel, roots: tuple[float, ...], intervals: int, points: int
+) -> ca.Function:
+    """:func:`model_interval_resimulator` in ``points`` steps per interval with the state at
+    each step's end (``X_steps``, a column per step, ``points`` per interval), over
+    ``intervals`` chained intervals (``mapaccum``)."""
+    return model_interval_resimulator(model, roots, points, True).mapaccum(intervals)
