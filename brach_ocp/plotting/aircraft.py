@@ -9,15 +9,20 @@ config's problem, which the study hands over.
 PDF under ``figures/`` (:func:`~brach_ocp.plotting.figures.save_figure`).
 
 A run's legend label is its method and the swept values of its case, each a quantity with
-its unit (``collocation, mass 350 kg``). A glider (a model whose thrust is zero throughout)
-is drawn against its airspeed in m/s, a powered aircraft against its Mach number.
+its unit (``collocation, mass 350 kg``). Where a run has a re-simulated path (a direct
+method's, ``trajectories/<case>.simulated.csv``), the path, state-history and Mach-height
+figures draw the solution as points and the path re-simulated from its solved control as a
+thin line of the same colour over them, as dymos draws its ``simulate``; other runs, and every
+run of a folder without those files, are drawn as lines. A glider (a model whose thrust is
+zero throughout) is drawn against its airspeed in m/s, a powered aircraft against its Mach
+number.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -43,6 +48,15 @@ MARGIN = 0.04
 EDGE = 0.05
 #: Line styles per method, so that paths that coincide stay distinguishable.
 STYLES = ({"ls": "-", "lw": 2.6, "alpha": 0.55}, {"ls": "--", "lw": 1.6}, {"ls": ":", "lw": 1.6})
+#: A run's samples where its re-simulated path is drawn over them (open, a marker per run
+#: index, at most :data:`MOST_POINTS` of them: one in every ``k`` samples, the legend says
+#: which), and that path.
+POINTS = {"ls": "none", "markersize": 3.6, "markerfacecolor": "none", "markeredgewidth": 0.7}
+MARKERS = ("o", "s", "^")
+MOST_POINTS = 90
+SIMULATED = {"lw": 0.8}
+#: The legend entry of the re-simulated paths.
+SIMULATED_LABEL = "line: re-simulated (RK4) from the solved control"
 #: The start and the target in the speed-height figure.
 END_MARKERS = {
     "start": {"marker": "o", "color": "k", "markersize": 6},
@@ -109,6 +123,9 @@ class FlightData:
     energy_state : EnergyStatePath or None
         The energy-state approximation's path (docs/aircraft.md §6), drawn in the Mach-height
         figure; None where it does not apply.
+    simulated : dict
+        ``{legend label: {column: values}}`` of the runs with a re-simulated path (the columns
+        of their trajectories), a subset of the labels of ``trajectories``.
     """
 
     title: str
@@ -117,6 +134,7 @@ class FlightData:
     gravity: float
     limits: Limits = Limits()
     energy_state: EnergyStatePath | None = None
+    simulated: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
 
 class Panel(NamedTuple):
@@ -151,6 +169,9 @@ HISTORIES = {
     "state_histories": ("h", "speed", "gamma", "m"),
     "alpha_load_thrust": ("alpha", "thrust", "n", "q"),
 }
+#: The time-history figures that draw the re-simulated paths (of the states; the controls,
+#: loads and pressure are those of the solution).
+OVER_SIMULATED = ("state_histories",)
 #: What a quantity is called in a title or a note.
 _NAMES = {
     "h": "height",
@@ -232,10 +253,32 @@ def _style(index: int) -> dict:
     return STYLES[index % len(STYLES)]
 
 
+def _draw_runs(
+    ax, data: FlightData, x: Callable, y: Callable, simulated: bool = True, **options: Any
+) -> None:
+    """Each run of ``data`` at ``(x(columns), y(columns))``: as a line, or where it has a
+    re-simulated path (and ``simulated``) as points under that path's thin line of the same
+    colour, with one legend entry for those lines (:data:`SIMULATED_LABEL`); ``options`` go
+    to every ``plot``."""
+    paths = data.simulated if simulated else {}
+    for k, (label, columns) in enumerate(data.trajectories.items()):
+        colour = f"C{k}"
+        if label not in paths:
+            ax.plot(x(columns), y(columns), label=label, color=colour, **_style(k), **options)
+            continue
+        every = math.ceil(len(columns["t"]) / MOST_POINTS)
+        points = POINTS | {"marker": MARKERS[k % len(MARKERS)], "markevery": every} | options
+        shown = f"{label} (points: 1 in {every} samples)" if every > 1 else label
+        ax.plot(x(columns), y(columns), label=shown, color=colour, **points)
+        line = SIMULATED | {"zorder": 3} | options
+        ax.plot(x(paths[label]), y(paths[label]), color=colour, **line)
+    if paths:
+        ax.plot([], [], color="0.3", label=SIMULATED_LABEL, **SIMULATED)
+
+
 def _path_figure(plt: Figures, data: FlightData) -> object:
     fig, ax = plt.subplots(figsize=(7, 4))
-    for k, (label, columns) in enumerate(data.trajectories.items()):
-        ax.plot(columns["x"] / 1000, columns["h"] / 1000, label=label, **_style(k))
+    _draw_runs(ax, data, lambda c: c["x"] / 1000, lambda c: c["h"] / 1000)
     first = next(iter(data.trajectories.values()))
     _mark_ends(ax, first["x"] / 1000, first["h"] / 1000)
     ax.set_xlabel("range x (km)")
@@ -261,8 +304,13 @@ def _history_figure(plt: Figures, data: FlightData, name: str) -> object:
     )
     axes = axes[:, 0]
     for ax, panel in zip(axes, panels, strict=True):
-        for k, (label, columns) in enumerate(data.trajectories.items()):
-            ax.plot(columns["t"], panel.convert(columns[panel.column]), label=label, **_style(k))
+        _draw_runs(
+            ax,
+            data,
+            lambda c: c["t"],
+            lambda c, panel=panel: panel.convert(c[panel.column]),
+            simulated=name in OVER_SIMULATED,
+        )
         _panel_limits(ax, panel, data.limits)
         ax.set_ylabel(panel.label)
         ax.grid(True, alpha=0.3)
@@ -307,8 +355,7 @@ def _envelope_figure(plt: Figures, data: FlightData) -> object:
     ax.set_ylim(h_range[0] / 1000, h_range[1] / 1000)
     unit = _energy_contours(ax, data, speed, x_range, h_range)
     _envelope_lines(ax, data, speed, bounds, x_range, h_range)
-    for k, (label, columns) in enumerate(data.trajectories.items()):
-        ax.plot(columns[speed], columns["h"] / 1000, label=label, clip_on=False, **_style(k))
+    _draw_runs(ax, data, lambda c: c[speed], lambda c: c["h"] / 1000, clip_on=False)
     if rutowski is not None:
         label = f"energy-state path (Rutowski), {rutowski.time_to_climb:.1f} s"
         ax.plot(rutowski.mach, rutowski.height / 1000, label=label, **ENERGY_STATE)
@@ -457,13 +504,14 @@ def left_out(name: str, data: FlightData) -> list[str]:
 
 # -- from a results folder ------------------------------------------------------------------
 def _trajectories(
-    folder: ResultsFolder, rows: list[dict[str, Any]], swept: Sequence[str]
+    folder: ResultsFolder, rows: list[dict[str, Any]], swept: Sequence[str], read: Callable
 ) -> dict[str, dict[str, np.ndarray]]:
-    """``{label: {column: values}}`` of the rows that solved, in their order (the columns
-    of their trajectory files, named as in the files)."""
+    """``{label: {column: values}}`` of the rows that solved, in their order: the columns
+    ``read(folder, case)`` gives (:meth:`ResultsFolder.trajectory` or
+    :meth:`ResultsFolder.simulated`), named as in the files; a row without them is left out."""
     found = {}
     for row in rows:
-        columns = folder.trajectory(row["case"]) if row["success"] else None
+        columns = read(folder, row["case"]) if row["success"] else None
         if columns:
             values = {k: row[k] for k in swept if _number(row.get(k))}
             label = run_label(row["method"], values)
@@ -488,7 +536,8 @@ def flight_data(
     the ``energy_state`` path the study hands over (None: none drawn)."""
     config = folder.resolved_config()
     spec = problem.model.notes["spec"]
-    trajectories = _trajectories(folder, rows, swept)
+    trajectories = _trajectories(folder, rows, swept, ResultsFolder.trajectory)
+    simulated = _trajectories(folder, rows, swept, ResultsFolder.simulated)
     for columns in trajectories.values():
         density = spec.atmosphere.state(columns["h"]).density
         columns["q"] = 0.5 * np.asarray(density, dtype=float).ravel() * columns["v"] ** 2
@@ -499,6 +548,7 @@ def flight_data(
         spec.gravity,
         _limits(config, rows, spec, problem.state_bounds),
         energy_state,
+        {label: columns for label, columns in simulated.items() if label in trajectories},
     )
 
 

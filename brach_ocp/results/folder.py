@@ -15,6 +15,9 @@ Layout::
                                     slope, v, t[, lam]; an aircraft's t, states, controls
                                     and derived quantities), plain names whose units
                                     report.md lists: numpy, pandas, spreadsheets
+    <folder>/trajectories/<case>.simulated.csv  an aircraft's direct solution that solved,
+                                    re-simulated from its initial state under its solved
+                                    control (the same columns, densely sampled)
     <folder>/summary.csv            every row plus the agreement metrics, assembled at the end
     <folder>/figures/*.png, *.pdf   and <folder>/report.md
     <folder>/figures.json           the digest of the data behind each figure (not redrawn
@@ -81,12 +84,15 @@ def read_text(path: Path) -> str:
             "with --force"
         ) from None
 
+
 #: The LibYAML-based safe loader and dumper where the bindings are installed (the same
 #: documents, several times faster; PyYAML's README, https://github.com/yaml/pyyaml).
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 #: Key of a case file holding the hash of the case definition (not part of the row).
 CASE_HASH = "case_hash"
+#: The name of a case's re-simulated path after its id, in ``trajectories/``.
+SIMULATED = ".simulated.csv"
 
 
 class ResultsFolder:
@@ -271,13 +277,18 @@ class ResultsFolder:
             return None
 
     # -- cases -----------------------------------------------------------------------------
-    def write_case(self, case: str, row: dict[str, Any], trajectory: str, digest: str) -> None:
-        """Write one finished case: its trajectory, then its row (the completion mark).
+    def write_case(
+        self, case: str, row: dict[str, Any], trajectory: str, digest: str, simulated: str = ""
+    ) -> None:
+        """Write one finished case: its trajectory and its re-simulated path (``simulated``;
+        empty: none), then its row (the completion mark).
 
         ``digest`` is the hash of the case definition, stored with the row for ``--resume``.
         """
         if trajectory:
             atomic_write(self.trajectories / f"{case}.csv", trajectory)
+        if simulated:
+            atomic_write(self.trajectories / f"{case}{SIMULATED}", simulated)
         atomic_write(self.cases / f"{case}.json", json.dumps({**row, CASE_HASH: digest}))
         self._written[case] = dict(row)
 
@@ -343,25 +354,18 @@ class ResultsFolder:
             If a header is not a plain name (``h [m]``: a folder written by an earlier
             brach-ocp, whose aircraft headers carried their units).
         """
-        path = self.trajectories / f"{case}.csv"
-        if not path.exists():
-            return None
-        header, _, body = read_text(path).partition("\n")
-        names = header.strip().split(",")
-        try:
-            data = np.loadtxt(body.splitlines(), delimiter=",", ndmin=2)
-        except ValueError:
-            raise StudyError(
-                f"{path}: not a trajectory that brach-ocp wrote (rows of numbers); run the "
-                "study again with --force"
-            ) from None
-        unplain = [name for name in names if not name.isidentifier()]
-        if unplain:
-            raise StudyError(
-                f"{path}: header {unplain[0]!r} is not a plain column name (written by an "
-                "earlier brach-ocp, with units in the headers); run the study again with --force"
-            )
-        return {name: data[:, k] for k, name in enumerate(names)}
+        return _columns(self.trajectories / f"{case}.csv")
+
+    def simulated(self, case: str) -> dict[str, np.ndarray] | None:
+        """The stored re-simulated path of ``case`` as columns, or None (none written: not a
+        direct solution, or a folder of an earlier brach-ocp).
+
+        Raises
+        ------
+        StudyError
+            As :meth:`trajectory`.
+        """
+        return _columns(self.trajectories / f"{case}{SIMULATED}")
 
     # -- summary ---------------------------------------------------------------------------
     def write_summary(
@@ -417,6 +421,34 @@ class ResultsFolder:
             raise StudyError(
                 f"{self.config_yaml}: cannot read the resolved config: {error}"
             ) from None
+
+
+def _columns(path: Path) -> dict[str, np.ndarray] | None:
+    """The columns of the trajectory file ``path`` by their headers, or None if there is none.
+
+    Raises
+    ------
+    StudyError
+        If the file is no table of numbers, or a header is not a plain name.
+    """
+    if not path.exists():
+        return None
+    header, _, body = read_text(path).partition("\n")
+    names = header.strip().split(",")
+    try:
+        data = np.loadtxt(body.splitlines(), delimiter=",", ndmin=2)
+    except ValueError:
+        raise StudyError(
+            f"{path}: not a trajectory that brach-ocp wrote (rows of numbers); run the "
+            "study again with --force"
+        ) from None
+    unplain = [name for name in names if not name.isidentifier()]
+    if unplain:
+        raise StudyError(
+            f"{path}: header {unplain[0]!r} is not a plain column name (written by an "
+            "earlier brach-ocp, with units in the headers); run the study again with --force"
+        )
+    return {name: data[:, k] for k, name in enumerate(names)}
 
 
 def _stored_row(path: Path) -> dict[str, Any]:

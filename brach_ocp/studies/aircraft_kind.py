@@ -22,6 +22,8 @@ import numpy as np
 
 from brach_ocp.aircraft.dynamics import flight_condition, specific_energy
 from brach_ocp.methods import METHODS
+from brach_ocp.methods.ocp_common import simulated_path
+from brach_ocp.methods.resimulation import DENSE_POINTS
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.results.files import atomic_write
 from brach_ocp.results.folder import ResultsFolder
@@ -76,6 +78,13 @@ _NOTES = DataFileNotes(
     "units):",
     trajectory="`trajectories/<case>.csv`, the run sampled in time (its headers, then the "
     "unit of each; angles in radians, the model's unit):",
+)
+#: What the units section says of the re-simulated paths, before their columns' table.
+_SIMULATED_NOTE = (
+    "`trajectories/<case>.simulated.csv`, for each run of a direct method that solved: the run "
+    "integrated again from its initial state under its solved control (RK4, "
+    f"{DENSE_POINTS} steps per interval, a sample at the end of each), the same columns and "
+    "units (the control is the solved control polynomial):"
 )
 
 
@@ -230,6 +239,15 @@ class AircraftKind:
         columns = {name: samples[name] for name in ("t", *model.states, *model.controls)}
         return columns | derived_columns(problem, samples)
 
+    def simulated(self, case: Case, solution: Solution) -> dict[str, np.ndarray]:
+        """The columns of :meth:`trajectory` along the solution re-simulated from its solved
+        control (:func:`~brach_ocp.methods.ocp_common.simulated_path`), for a direct method's
+        success only (empty otherwise)."""
+        if not self.passes_on(case, solution):
+            return {}
+        path = simulated_path(solution)
+        return path | derived_columns(solution.problem, path)
+
     def assemble(
         self, config: Any, folder: ResultsFolder, cases: list[Case]
     ) -> list[dict[str, Any]]:
@@ -361,8 +379,14 @@ class AircraftKind:
         """The unit of every column of ``summary.csv`` and of the trajectory files
         (:func:`~brach_ocp.studies.report.data_files_section`, as the glide's)."""
         problem = _config_problem(folder)
-        units = summary_units(problem, self.swept)
-        return data_files_section(folder, units, trajectory_units(problem), _NOTES)
+        units, columns = summary_units(problem, self.swept), trajectory_units(problem)
+        simulated = [
+            _SIMULATED_NOTE,
+            "",
+            markdown_table(list(columns), [list(columns.values())], align=False),
+            "",
+        ]
+        return data_files_section(folder, units, columns, _NOTES) + simulated
 
 
 def _point(row: dict[str, Any]) -> str:

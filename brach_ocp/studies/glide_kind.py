@@ -64,6 +64,10 @@ class GlideKind:
         columns = {name: getattr(solution, name) for name in TRAJECTORY_COLUMNS}
         return {k: v for k, v in columns.items() if v is not None and np.size(v) == n}
 
+    def simulated(self, case: Case, solution: Solution) -> dict[str, np.ndarray]:
+        """None: the glide's figures draw no re-simulated path."""
+        return {}
+
     assemble = staticmethod(assemble)
     figure_jobs = staticmethod(figure_jobs)
     draw_figure = staticmethod(draw_figure)

@@ -95,6 +95,10 @@ class StudyKind(Protocol):
     def trajectory(self, case: Case, solution: Solution) -> dict[str, np.ndarray]:
         """The trajectory columns of a solved case (empty: none), headers as written."""
 
+    def simulated(self, case: Case, solution: Solution) -> dict[str, np.ndarray]:
+        """The columns of the solved case's path re-simulated from its solved control (empty:
+        none), headers as written."""
+
     def assemble(
         self, config: Any, folder: ResultsFolder, cases: list[Case]
     ) -> list[dict[str, Any]]:

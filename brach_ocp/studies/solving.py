@@ -25,7 +25,8 @@ _SOLVE_LOCK = threading.Lock()
 
 @dataclass
 class Outcome:
-    """A finished case as it travels back: its row, its trajectory and the next warm start.
+    """A finished case as it travels back: its row, its trajectory, its re-simulated path
+    (``simulated``, CSV text; empty: none) and the next warm start.
 
     ``warm`` is what the next case of the block starts from, packed: this case's solution if
     it passes on (:meth:`~brach_ocp.studies.kinds.StudyKind.passes_on`), otherwise the warm
@@ -40,6 +41,7 @@ class Outcome:
     trajectory: str
     warm: bytes | None
     digest: str = ""
+    simulated: str = ""
 
 
 #: Takes each finished case; returns False to stop the run.
@@ -92,7 +94,9 @@ def _solve(case: Case, guess: Solution | None) -> tuple[Outcome, Solution]:
     columns = case.kind.trajectory(case, solution)
     row = case_row(case, solution, guess is not None, bool(columns))
     trajectory = trajectory_csv(columns) if columns else ""
-    return Outcome(case.id, row, trajectory, None, case.digest), solution
+    path = case.kind.simulated(case, solution)
+    simulated = trajectory_csv(path) if path else ""
+    return Outcome(case.id, row, trajectory, None, case.digest, simulated), solution
 
 
 def case_row(

@@ -91,7 +91,6 @@ class RunReport:
             )
         return text
 
-
     def _written(self) -> str:
         """What the end of the run wrote: the summary, the report and the figures drawn."""
         drawn, kept = len(self.drawn), len(self.figures) - len(self.drawn)
@@ -256,7 +255,9 @@ def _execute(
         nonlocal solved, solved_at
         if max_cases is not None and solved >= max_cases:
             return False  # in flight when the limit was reached: not recorded, solved on resume
-        folder.write_case(outcome.case, outcome.row, outcome.trajectory, outcome.digest)
+        folder.write_case(
+            outcome.case, outcome.row, outcome.trajectory, outcome.digest, outcome.simulated
+        )
         if outcome.warm is not None and outcome.case in stored:
             folder.write_warm(outcome.case, outcome.warm)
         solved, solved_at = solved + 1, time.perf_counter()
