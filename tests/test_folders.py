@@ -409,10 +409,12 @@ def test_force_replaces_a_glide_study_by_an_aircraft_one(aircraft_over_glide):
         "versions.json",
     ]
     assert json.loads((aircraft_over_glide / "run.json").read_text())["study"] == "aircraft"
-    assert sorted(p.stem for p in (aircraft_over_glide / "trajectories").iterdir()) == [
-        "sailplane-0000-collocation",
-        "sailplane-0000-indirect",
-        "sailplane-0000-multiple_shooting",
+    assert sorted(p.name for p in (aircraft_over_glide / "trajectories").iterdir()) == [
+        "sailplane-0000-collocation.csv",
+        "sailplane-0000-collocation.simulated.csv",
+        "sailplane-0000-indirect.csv",
+        "sailplane-0000-multiple_shooting.csv",
+        "sailplane-0000-multiple_shooting.simulated.csv",
     ]
 
 

@@ -16,14 +16,22 @@ Tolerances, each with its provenance:
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 import brach_ocp as bo
+from brach_ocp import cli
 from brach_ocp.aircraft.climb import min_time_climb_problem
 from brach_ocp.methods.ocp_common import Scaling, simulated_path
 from brach_ocp.methods.resimulation import DENSE_POINTS
+from brach_ocp.plotting.aircraft import SIMULATED_LABEL, FlightData, aircraft_figure, flight_data
+from brach_ocp.results.folder import SIMULATED, ResultsFolder
 from brach_ocp.solution import Solution, Status
+from brach_ocp.studies.aircraft_config import case_problem
 
 AGREEMENT = 0.05
 FINE_MISS, COARSE_MISS = 1e-5, 1e-3
@@ -100,3 +108,82 @@ def test_a_solution_without_a_control_has_no_path():
     failed = Solution(min_time_climb_problem(), "indirect", Status.NOT_CONVERGED)
     with pytest.raises(ValueError, match="no control to re-simulate"):
         simulated_path(failed)
+
+
+SAILPLANE = {
+    "title": "Sailplane, collocation and indirect",
+    "aircraft": "sailplane",
+    "problem": {"start_km": [0, 1.0], "target_km": [5.0, 0.8], "speed": 30, "mass_kg": 450},
+    "methods": {"collocation": {"intervals": 20, "accuracy": 1.0e-4}, "indirect": {}},
+    "figures": ["height_vs_range", "state_histories"],
+}
+#: The figures that draw the re-simulated paths.
+OVER_PATHS = ("height_vs_range", "state_histories", "mach_height")
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory) -> Path:
+    """:data:`SAILPLANE` run into a new folder."""
+    folder = tmp_path_factory.mktemp("simulated")
+    path = folder / "study.yaml"
+    path.write_text(yaml.safe_dump(SAILPLANE, sort_keys=False))
+    out = folder / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    return out
+
+
+def data_of(out: Path) -> FlightData:
+    results = ResultsFolder(out)
+    problem = case_problem(SAILPLANE["aircraft"], SAILPLANE["problem"])
+    return flight_data(results, results.read_summary(), [], problem)
+
+
+def test_the_study_writes_the_path_of_the_direct_run_only(study):
+    results, rows = ResultsFolder(study), ResultsFolder(study).read_summary()
+    assert all(row["success"] for row in rows)
+    by_method = {row["method"]: row for row in rows}
+    assert results.simulated(by_method["indirect"]["case"]) is None
+    path = results.simulated(by_method["collocation"]["case"])
+    trajectory = results.trajectory(by_method["collocation"]["case"])
+    assert list(path) == list(trajectory)
+    assert len(path["t"]) == by_method["collocation"]["intervals"] * DENSE_POINTS + 1
+    for name in ("x", "h", "v", "gamma", "t"):
+        assert path[name][0] == trajectory[name][0]
+    report = (study / "report.md").read_text()
+    assert "`trajectories/<case>.simulated.csv`" in report
+
+
+@pytest.mark.parametrize("name", OVER_PATHS)
+def test_a_direct_run_is_drawn_as_points_under_its_path(study, name):
+    data = data_of(study)
+    fig = aircraft_figure(name, data)
+    ax = fig.axes[0]
+    lines = ax.get_lines()
+    legend = [text.get_text() for text in ax.get_legend().texts]
+    assert SIMULATED_LABEL in legend
+    points = next(line for line in lines if line.get_label().startswith("collocation"))
+    assert points.get_linestyle() == "None" and points.get_marker() == "o"
+    thin = [
+        line
+        for line in lines
+        if line.get_color() == points.get_color() and line.get_linestyle() == "-"
+    ]
+    (path,) = (columns for label, columns in data.simulated.items() if "collocation" in label)
+    assert len(thin) == 1 and len(thin[0].get_xdata()) == len(path["t"])
+    indirect = next(line for line in lines if line.get_label().startswith("indirect"))
+    assert indirect.get_linestyle() != "None"
+
+
+def test_a_folder_without_the_paths_still_plots(study, tmp_path):
+    older = tmp_path / "older"
+    shutil.copytree(study, older)
+    for path in (older / "trajectories").glob(f"*{SIMULATED}"):
+        path.unlink()
+    data = data_of(older)
+    assert data.trajectories and not data.simulated
+    fig = aircraft_figure("state_histories", data)
+    assert SIMULATED_LABEL not in [t.get_text() for t in fig.axes[0].get_legend().texts]
+    figure = older / "figures" / "state_histories.png"
+    figure.unlink()
+    assert cli.main(["plot", str(older), "--workers", "1"]) == 0
+    assert figure.read_bytes().startswith(b"\x89PNG")
