@@ -124,7 +124,8 @@ def test_the_units_table_names_every_column_of_the_data_files(out):
 
 def test_every_csv_header_of_the_folder_is_a_plain_name(out):
     files = sorted(out.rglob("*.csv"))
-    assert len(files) == 5  # summary.csv and four trajectories
+    # summary.csv, four trajectories and the re-simulated paths of the two direct runs
+    assert len(files) == 7
     for path in files:
         header = csv_header(path)
         assert all(re.fullmatch(r"[a-z][a-z0-9_]*", name) for name in header), (path, header)
