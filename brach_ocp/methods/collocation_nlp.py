@@ -21,6 +21,7 @@ import numpy as np
 from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.direct import (
     GLIDE_MU_ORACLE,
+    GlideReading,
     check_direct_result,
     multiplier_from_costate,
     resimulation_error,
@@ -30,10 +31,9 @@ from brach_ocp.methods.lagrange import lagrange_matrix
 from brach_ocp.methods.ocp_collocation import CollocationGrid, ocp_collocation
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
-from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart, failure
+from brach_ocp.solution import Solution, WarmStart
 
 
 @dataclass(frozen=True)
@@ -48,17 +48,7 @@ class Grid:
     max_iter: int
 
 
-def _scaled_of_form(solution: Solution | None, form: str) -> bool:
-    """Whether ``solution`` is a collocation solution of ``form`` (its scaled samples exist)."""
-    return (
-        solution is not None
-        and solution.warm_start is not None
-        and solution.warm_start.form == form
-        and "scaled" in solution.extras
-    )
-
-
-class CollocationTranscription:
+class CollocationTranscription(GlideReading):
     """The collocation NLP of one form and number of intervals, read in the glide's terms.
 
     The NLP is the collocation of any model (:class:`~brach_ocp.methods.ocp_collocation.
@@ -67,8 +57,11 @@ class CollocationTranscription:
     constraints); its parameters are the problem data and the interval widths, so one built
     solver serves every problem and every distribution of its intervals. This class adds what
     the glide reads from a solved NLP: the re-simulation estimate, the speed and slope
-    statuses, the samples on every collocation point and ``λ``.
+    statuses, the samples on every collocation point and ``λ``. Any collocation solution of
+    its form interpolates for a first guess (a warm start on another grid too).
     """
+
+    guess_from_warm = True
 
     def __init__(self, form: Form, grid: Grid) -> None:
         self.form, self.grid = form, grid
@@ -87,35 +80,6 @@ class CollocationTranscription:
         resimulator = interval_resimulator(form, self.scheme.tau[1:])
         self._chained, self._local = resimulator.mapaccum(n), resimulator.map(n)
 
-    @property
-    def key(self) -> tuple:
-        """Identity of the NLP (that of the collocation of the form's model)."""
-        return self.nlp.key
-
-    def matching_start(self, warm: Solution | None) -> WarmStart | None:
-        """Primal-dual values of ``warm`` (or of its coarser level) from this NLP, whatever
-        its mesh (a parameter, like ``c``)."""
-        return self.nlp.matching_start(warm)
-
-    def solve(
-        self,
-        problem: Problem,
-        method: str,
-        warm: Solution | None,
-        mesh: np.ndarray | None = None,
-        coarse: Solution | None = None,
-    ) -> Solution:
-        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default): warm from
-        ``warm`` if it came from this NLP, else from a solution of this form (``coarse``, else
-        ``warm``) interpolated, else the cycloid (docs/model.md §6)."""
-        unsupported = self.form.unsupported(problem)
-        if unsupported:
-            return failure(problem, method, Status.UNSUPPORTED, unsupported)
-        source = next((s for s in (coarse, warm) if _scaled_of_form(s, self.form.name)), None)
-        start = warm if self.matching_start(warm) is not None else None
-        posed = form_ocp_problem(problem, self.form.name)
-        result, mesh = self.nlp.run(posed, start, source, mesh)
-        return self._solution(problem, method, result, mesh)
 
     def _resimulation(self, problem: Problem, w: np.ndarray, mesh) -> tuple:
         """Re-simulate the solved control from ``x0``: ``(end state, cost, lowest speed)``."""

@@ -12,9 +12,11 @@ import numpy as np
 
 from brach_ocp.methods.ipopt import NlpResult
 from brach_ocp.methods.options import BudgetOptions, bounded
+from brach_ocp.methods.transcription import Transcription
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form
+from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Status
+from brach_ocp.solution import Solution, Status, WarmStart, failure
 
 #: Relative margin within which a bound counts as active.
 ACTIVE_MARGIN = 1e-3
@@ -55,6 +57,62 @@ class DirectOptions(BudgetOptions):
     max_iter: int = bounded(500, 1, 100000)
     accuracy: float = bounded(1e-8, 0.0, 1.0)
     max_intervals: int = bounded(640, 1, 20000)
+
+
+class GlideReading:
+    """The base of the glide's readings of a direct NLP of any model (``nlp``, a
+    :class:`~brach_ocp.methods.transcription.Transcription` of the ``form``'s model): the
+    glide posed by :func:`~brach_ocp.model.glide_ocp.form_ocp_problem`, solved, and read by
+    the subclass's ``_solution(problem, method, result, mesh)``.
+
+    ``guess_from_warm``: whether a warm start of this form on another grid, too, is
+    interpolated for the first guess (else only the coarser level of the ladder).
+    """
+
+    form: Form
+    nlp: Transcription
+    guess_from_warm: bool = False
+
+    @property
+    def key(self) -> tuple:
+        """Identity of the NLP (that of the transcription of the form's model)."""
+        return self.nlp.key
+
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this NLP, whatever
+        its mesh (a parameter, like ``c``)."""
+        return self.nlp.matching_start(warm)
+
+    def solve(
+        self,
+        problem: Problem,
+        method: str,
+        warm: Solution | None,
+        mesh: np.ndarray | None = None,
+        coarse: Solution | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default): warm from
+        ``warm`` if it came from this NLP, else from a solution of this form (``coarse``, or
+        ``warm`` if :attr:`guess_from_warm`) interpolated, else the cycloid (docs/model.md §6)."""
+        unsupported = self.form.unsupported(problem)
+        if unsupported:
+            return failure(problem, method, Status.UNSUPPORTED, unsupported)
+        sources = (coarse, warm) if self.guess_from_warm else (coarse,)
+        source = next((s for s in sources if solution_of_form(s, self.form.name)), None)
+        start = warm if self.matching_start(warm) is not None else None
+        posed = form_ocp_problem(problem, self.form.name)
+        result, mesh = self.nlp.run(posed, start, source, mesh)
+        return self._solution(problem, method, result, mesh)
+
+
+def solution_of_form(solution: Solution | None, form: str) -> bool:
+    """Whether ``solution`` is a direct solution of ``form`` (its scaled samples exist)."""
+    return (
+        solution is not None
+        and solution.warm_start is not None
+        and solution.warm_start.form == form
+        and "scaled" in solution.extras
+    )
 
 
 def check_direct_result(

@@ -30,6 +30,7 @@ from brach_ocp.methods.base import Capabilities, register
 from brach_ocp.methods.direct import (
     GLIDE_MU_ORACLE,
     DirectOptions,
+    GlideReading,
     check_direct_result,
     multiplier_from_costate,
     resimulation_error,
@@ -41,10 +42,9 @@ from brach_ocp.methods.ocp_multiple_shooting import ShootingGrid as OcpShootingG
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
 from brach_ocp.model.forms import FORMS, Form
-from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.problem import Problem
-from brach_ocp.solution import Solution, Status, WarmStart, failure
+from brach_ocp.solution import Solution, WarmStart
 
 
 @dataclass(frozen=True)
@@ -122,17 +122,7 @@ class ShootingGrid:
         )
 
 
-def _shooting_of_form(solution: Solution | None, form: str) -> bool:
-    """Whether ``solution`` is a multiple-shooting solution of ``form`` (scaled samples)."""
-    return (
-        solution is not None
-        and solution.warm_start is not None
-        and solution.warm_start.form == form
-        and "scaled" in solution.extras
-    )
-
-
-class MultipleShootingTranscription:
+class MultipleShootingTranscription(GlideReading):
     """The multiple-shooting NLP of one form and grid, read in the glide's terms.
 
     The NLP is the multiple shooting of any model
@@ -152,34 +142,6 @@ class MultipleShootingTranscription:
         interval = interval_resimulator(form, grid.roots)
         self._resimulate, self._local = interval.mapaccum(n), interval.map(n)
 
-    @property
-    def key(self) -> tuple:
-        """Identity of the NLP (that of the multiple shooting of the form's model)."""
-        return self.nlp.key
-
-    def matching_start(self, warm: Solution | None) -> WarmStart | None:
-        """Primal-dual values of ``warm`` (or of its coarser level) from this NLP."""
-        return self.nlp.matching_start(warm)
-
-    def solve(
-        self,
-        problem: Problem,
-        method: str,
-        warm: Solution | None,
-        mesh: np.ndarray | None = None,
-        coarse: Solution | None = None,
-    ) -> Solution:
-        """Solve ``problem`` on ``mesh`` (interval widths; uniform by default): warm from
-        ``warm`` if it came from this NLP, else from the ``coarse`` level of this form
-        interpolated, else the cycloid (docs/model.md §6)."""
-        unsupported = self.form.unsupported(problem)
-        if unsupported:
-            return failure(problem, method, Status.UNSUPPORTED, unsupported)
-        source = coarse if _shooting_of_form(coarse, self.form.name) else None
-        start = warm if self.matching_start(warm) is not None else None
-        posed = form_ocp_problem(problem, self.form.name)
-        result, mesh = self.nlp.run(posed, start, source, mesh)
-        return self._solution(problem, method, result, mesh)
 
     def _knots(self, controls):
         """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""

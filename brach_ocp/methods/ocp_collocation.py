@@ -40,13 +40,7 @@ from brach_ocp.cache import bounded_cache
 from brach_ocp.methods.collocation_interval import CollocationScheme, interval_functions
 from brach_ocp.methods.interval_derivatives import nlp_derivatives
 from brach_ocp.methods.ipopt import (
-    COLD,
-    WARM,
-    NlpResult,
     Solvers,
-    failed_nlp,
-    matching_start,
-    warm_or_cold,
 )
 from brach_ocp.methods.ladder import level_mesh
 from brach_ocp.methods.lagrange import lagrange_basis
@@ -57,11 +51,10 @@ from brach_ocp.methods.ocp_common import (
     box_bounds,
     final_time,
     first_guess,
-    interval_misses,
     refinement,
-    with_neighbours,
 )
 from brach_ocp.methods.options import BudgetOptions, bounded
+from brach_ocp.methods.transcription import Transcription
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
 from brach_ocp.solution import Solution, Status, WarmStart
@@ -153,7 +146,7 @@ class CollocationGrid:
     mu_oracle: str = "quality-function"
 
 
-class OcpCollocation:
+class OcpCollocation(Transcription):
     """The collocation NLP of one model, set of path constraints and grid.
 
     The problem data (the model parameters) and the interval widths ``mesh`` (summing to one)
@@ -162,6 +155,7 @@ class OcpCollocation:
     """
 
     method = "collocation"
+    tag = "ocp_collocation"
 
     def __init__(
         self,
@@ -205,33 +199,6 @@ class OcpCollocation:
         self._solvers = Solvers(
             "ocp_collocation", nlp, grid.tol, grid.max_iter, options, WARM_LINEAR_SOLVER, self
         )
-
-    @property
-    def key(self) -> tuple:
-        """Identity of this transcription, for warm starts."""
-        return ("ocp_collocation", self.model, self.path_constraints, self.grid)
-
-    def matching_start(self, warm: Solution | None) -> WarmStart | None:
-        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
-        (:func:`~brach_ocp.methods.ipopt.matching_start`), whatever its mesh."""
-        return matching_start(self.key, warm)
-
-    def error_indicator(self, solution: Solution) -> np.ndarray:
-        """Local error per interval of a ``solution`` of this transcription, to refine the
-        mesh: the scaled miss of each end node by its interval re-simulated from its start
-        node (:func:`~brach_ocp.methods.ocp_common.interval_misses`), spread to the
-        neighbouring intervals (:func:`~brach_ocp.methods.ocp_common.with_neighbours`)."""
-        data = solution.extras["verification"]
-        nodes = self.variables.unpack(solution.warm_start.w)["nodes"]
-        misses = interval_misses(
-            solution.problem,
-            data["roots"],
-            nodes,
-            data["controls"],
-            data["duration"],
-            solution.warm_start.mesh,
-        )
-        return with_neighbours(misses)
 
     def _bounds(self, problem: OcpProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Variable and constraint bounds of ``problem``."""
@@ -287,43 +254,6 @@ class OcpCollocation:
                 "duration": duration,
             }
         )
-
-    def solve(
-        self,
-        problem: OcpProblem,
-        warm: Solution | None,
-        coarse: Solution | None,
-        mesh: np.ndarray | None = None,
-    ) -> Solution:
-        """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default):
-        primal-dual warm start from ``warm`` if it came from this transcription, else from
-        ``coarse`` (or ``warm``) interpolated, else the problem's first guess."""
-        result, mesh = self.run(problem, warm, coarse, mesh)
-        if not result.stats["solver_success"]:
-            return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result, mesh)
-
-    def run(
-        self,
-        problem: OcpProblem,
-        warm: Solution | None,
-        coarse: Solution | None,
-        mesh: np.ndarray | None = None,
-    ) -> tuple[NlpResult, np.ndarray]:
-        """The Ipopt call of :meth:`solve` and the mesh it solved on: the NLP's result, which
-        a problem adapter may read in its own terms (the glide's forms,
-        :mod:`~brach_ocp.methods.collocation_nlp`)."""
-        n = self.grid.intervals
-        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
-        lbx, ubx, lbg, ubg = self._bounds(problem)
-        parameters = np.concatenate([problem.parameter_vector, mesh])
-        arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        start = self.matching_start(warm)
-        if start is not None:
-            arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
-        else:
-            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
-        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Controls at the nodes, from the controls at the collocation points (a column each).

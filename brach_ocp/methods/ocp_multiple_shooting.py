@@ -52,13 +52,7 @@ from brach_ocp.methods.interval_derivatives import (
     nlp_derivatives,
 )
 from brach_ocp.methods.ipopt import (
-    COLD,
-    WARM,
-    NlpResult,
     Solvers,
-    failed_nlp,
-    matching_start,
-    warm_or_cold,
 )
 from brach_ocp.methods.ladder import level_mesh
 from brach_ocp.methods.lagrange import lagrange_basis
@@ -70,11 +64,10 @@ from brach_ocp.methods.ocp_common import (
     box_bounds,
     final_time,
     first_guess,
-    interval_misses,
     refinement,
-    with_neighbours,
 )
 from brach_ocp.methods.options import BudgetOptions, bounded
+from brach_ocp.methods.transcription import Transcription
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem, PathConstraint
 from brach_ocp.solution import Solution, Status, WarmStart
@@ -188,7 +181,7 @@ def control_roots(points: int, control: str = "points") -> tuple[float, ...]:
     return tuple(float(r) for r in ca.collocation_points(points, "legendre"))
 
 
-class OcpMultipleShooting:
+class OcpMultipleShooting(Transcription):
     """The shooting NLP of one model, set of path constraints and grid.
 
     The problem data and the interval widths ``mesh`` are NLP parameters, so one built solver
@@ -199,6 +192,7 @@ class OcpMultipleShooting:
     """
 
     method = "multiple_shooting"
+    tag = "ocp_multiple_shooting"
 
     def __init__(
         self,
@@ -309,33 +303,6 @@ class OcpMultipleShooting:
         offsets = [(k + c) / m for k in range(m) for c in (0.0, 0.5, 0.5, 1.0)]
         return np.array(offsets[1:])
 
-    @property
-    def key(self) -> tuple:
-        """Identity of this transcription, for warm starts."""
-        return ("ocp_multiple_shooting", self.model, self.path_constraints, self.grid)
-
-    def matching_start(self, warm: Solution | None) -> WarmStart | None:
-        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
-        (:func:`~brach_ocp.methods.ipopt.matching_start`), whatever its mesh."""
-        return matching_start(self.key, warm)
-
-    def error_indicator(self, solution: Solution) -> np.ndarray:
-        """Local error per interval of a ``solution`` of this transcription, to refine the
-        mesh: the scaled miss of each end node by its interval re-simulated from its start
-        node (:func:`~brach_ocp.methods.ocp_common.interval_misses`), spread to the
-        neighbouring intervals (:func:`~brach_ocp.methods.ocp_common.with_neighbours`)."""
-        data = solution.extras["verification"]
-        nodes = self.variables.unpack(solution.warm_start.w)["nodes"]
-        misses = interval_misses(
-            solution.problem,
-            data["roots"],
-            nodes,
-            data["controls"],
-            data["duration"],
-            solution.warm_start.mesh,
-        )
-        return with_neighbours(misses)
-
     def _bounds(self, problem: OcpProblem):
         """Variable and constraint bounds of ``problem``."""
         b, n = box_bounds(problem), self.grid.intervals
@@ -393,41 +360,6 @@ class OcpMultipleShooting:
         if self.lifted_stages:
             blocks["inner"] = stages
         return self.variables.pack(blocks)
-
-    def solve(
-        self,
-        problem: OcpProblem,
-        warm: Solution | None,
-        coarse: Solution | None,
-        mesh: np.ndarray | None = None,
-    ) -> Solution:
-        """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default), warm
-        started as in the collocation transcription."""
-        result, mesh = self.run(problem, warm, coarse, mesh)
-        if not result.stats["solver_success"]:
-            return failed_nlp(problem, self.method, result)
-        return self._solution(problem, result, mesh)
-
-    def run(
-        self,
-        problem: OcpProblem,
-        warm: Solution | None,
-        coarse: Solution | None,
-        mesh: np.ndarray | None = None,
-    ) -> tuple[NlpResult, np.ndarray]:
-        """The Ipopt call of :meth:`solve` and the mesh it solved on (the glide's forms read
-        the result in their own terms, :mod:`~brach_ocp.methods.multiple_shooting`)."""
-        n = self.grid.intervals
-        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
-        lbx, ubx, lbg, ubg = self._bounds(problem)
-        parameters = np.concatenate([problem.parameter_vector, mesh])
-        arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        start = self.matching_start(warm)
-        if start is not None:
-            arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
-        else:
-            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
-        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
 
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Scaled controls at the nodes (each interval's at its start, the last at its end;

@@ -1,0 +1,96 @@
+"""What every direct transcription of any model shares (docs/model.md §2, §9): its identity for
+warm starts, the refinement's error indicator, and one Ipopt call on a mesh from a warm start,
+an interpolated coarser level or the problem's first guess."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.ocp_common import interval_misses, with_neighbours
+from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.solution import Solution, WarmStart
+
+
+class Transcription:
+    """The base of the collocation and multiple-shooting NLPs of one model, set of path
+    constraints and grid (:mod:`~brach_ocp.methods.ocp_collocation`,
+    :mod:`~brach_ocp.methods.ocp_multiple_shooting`).
+
+    A subclass sets ``method``, ``tag`` (the first element of :attr:`key`), ``model``,
+    ``path_constraints``, ``grid``, ``variables`` (with a ``nodes`` block) and ``_solvers``,
+    and provides ``_bounds(problem)``, ``guess(problem, coarse, mesh)`` and
+    ``_solution(problem, result, mesh)``.
+    """
+
+    method: str
+    tag: str
+    model: Any
+    path_constraints: tuple
+    grid: Any
+
+    @property
+    def key(self) -> tuple:
+        """Identity of this transcription, for warm starts."""
+        return (self.tag, self.model, self.path_constraints, self.grid)
+
+    def matching_start(self, warm: Solution | None) -> WarmStart | None:
+        """Primal-dual values of ``warm`` (or of its coarser level) from this transcription
+        (:func:`~brach_ocp.methods.ipopt.matching_start`), whatever its mesh."""
+        return matching_start(self.key, warm)
+
+    def error_indicator(self, solution: Solution) -> np.ndarray:
+        """Local error per interval of a ``solution`` of this transcription, to refine the
+        mesh: the scaled miss of each end node by its interval re-simulated from its start
+        node (:func:`~brach_ocp.methods.ocp_common.interval_misses`), spread to the
+        neighbouring intervals (:func:`~brach_ocp.methods.ocp_common.with_neighbours`)."""
+        data = solution.extras["verification"]
+        nodes = self.variables.unpack(solution.warm_start.w)["nodes"]
+        misses = interval_misses(
+            solution.problem,
+            data["roots"],
+            nodes,
+            data["controls"],
+            data["duration"],
+            solution.warm_start.mesh,
+        )
+        return with_neighbours(misses)
+
+    def solve(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> Solution:
+        """Solve ``problem`` on ``mesh`` (interval widths in ``τ``; uniform by default):
+        primal-dual warm start from ``warm`` if it came from this transcription, else from
+        ``coarse`` (or ``warm``) interpolated, else the problem's first guess."""
+        result, mesh = self.run(problem, warm, coarse, mesh)
+        if not result.stats["solver_success"]:
+            return failed_nlp(problem, self.method, result)
+        return self._solution(problem, result, mesh)
+
+    def run(
+        self,
+        problem: OcpProblem,
+        warm: Solution | None,
+        coarse: Solution | None,
+        mesh: np.ndarray | None = None,
+    ) -> tuple[NlpResult, np.ndarray]:
+        """The Ipopt call of :meth:`solve` and the mesh it solved on: the NLP's result, which
+        a problem adapter may read in its own terms (the glide's forms,
+        :mod:`~brach_ocp.methods.collocation_nlp`, :mod:`~brach_ocp.methods.multiple_shooting`)."""
+        n = self.grid.intervals
+        mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
+        lbx, ubx, lbg, ubg = self._bounds(problem)
+        parameters = np.concatenate([problem.parameter_vector, mesh])
+        arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        start = self.matching_start(warm)
+        if start is not None:
+            arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
+        else:
+            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
+        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
