@@ -24,8 +24,10 @@ to ``tol = 1e-12``, ``accuracy = 0``. Tolerances, each with its provenance:
   constraint (a floor on the height of the time form, 20 intervals); measured 7.1e-11.
 * ``mesh="refined"`` on the graph form at constant drag c = 5 from 15 intervals to
   ``accuracy = 1e-9``: within that accuracy plus ``SAMPLE_REFERENCE_ERROR`` of the reference
-  time (``SAMPLE_GLIDE_TIMES``, measured 4.6e-11), accepted on 60 intervals where the uniform
-  ladder needs 120 (the glide's own ladder: 60).
+  time (``SAMPLE_GLIDE_TIMES``, measured 4.7e-11), accepted on 60 intervals where the uniform
+  ladder needs 120 (the glide's own ladder: 60), with Ipopt's ``tol = 1e-10`` below the
+  accuracy: at the default 1e-8 a finer level started from the coarser one's primal-dual point
+  stops after an iteration or two, and its termination error (1e-9 at 60 intervals) decides.
 """
 
 from dataclasses import replace
@@ -121,7 +123,8 @@ def test_cvodes_holds_a_path_constraint_as_rk4_does():
 def test_a_refined_mesh_follows_the_error_and_needs_fewer_intervals():
     case = ("constant", 5.0)
     ocp = form_ocp_problem(paper_problem(*case), "graph")
-    options = {"intervals": INTERVALS, "substeps": STEPS, "accuracy": 1e-9, **CONTINUOUS}
+    options = {"intervals": INTERVALS, "substeps": STEPS, "accuracy": 1e-9, "tol": 1e-10}
+    options |= CONTINUOUS
     refined = bo.solve(ocp, "multiple_shooting", mesh="refined", **options)
     uniform = bo.solve(ocp, "multiple_shooting", **options)
     assert refined.success and uniform.success, (refined.message, uniform.message)

@@ -136,9 +136,10 @@ def complementarity_gap(
     return float(np.sum(weight[holds] * residual[holds]))
 
 
-#: How an NLP solve starts: from a primal guess only, or primal-dual from a solution of the
-#: same transcription.
-COLD, WARM = "cold", "warm"
+#: How an NLP solve starts: from a primal guess only, primal-dual from a solution of the same
+#: transcription (a warm start), or primal-dual from a solution on another grid interpolated
+#: (the coarser level of a refinement; the warm solver, not recorded as a warm start).
+COLD, WARM, INTERPOLATED = "cold", "warm", "interpolated"
 
 #: Ipopt's return status when the deadline callback (:func:`time_budget`) stopped it.
 OUT_OF_TIME = "User_Requested_Stop"
@@ -235,15 +236,16 @@ class Solvers:
         return self._built[start]
 
     def run(self, arguments: dict[str, Any], start: str) -> NlpResult:
-        """One Ipopt call from ``start`` (:data:`COLD` or :data:`WARM`, :func:`call_ipopt`);
-        the record says which."""
-        solver = self[start]
-        if start in self._run:
-            result = call_ipopt(solver, arguments, start != COLD)
+        """One Ipopt call from ``start`` (:data:`COLD`, :data:`WARM` or
+        :data:`INTERPOLATED`, :func:`call_ipopt`); the record says which."""
+        built = WARM if start == INTERPOLATED else start
+        solver = self[built]
+        if built in self._run:
+            result = call_ipopt(solver, arguments, start == WARM)
         else:
-            self._run.add(start)
+            self._run.add(built)
             with charged(self._owner()):
-                result = call_ipopt(solver, arguments, start != COLD)
+                result = call_ipopt(solver, arguments, start == WARM)
         result.stats["start"] = start
         return result
 

@@ -361,6 +361,38 @@ class OcpMultipleShooting(Transcription):
             blocks["inner"] = stages
         return self.variables.pack(blocks)
 
+    def interpolated_duals(
+        self, source: Solution | None, mesh: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Multipliers of a start from ``source``, a solution of the same model by plain
+        shooting on another grid: its continuity multipliers, minus the scaled costates at the
+        nodes (module docstring) and so independent of the widths, interpolated in ``τ``, and
+        its multipliers of the fixed first and last node and of the duration; the others
+        zero. None for lifted stages or path constraints (whose multipliers scale with the
+        width), or another source.
+
+        From them the finer level of a refinement starts where the coarser one ended: Zermelo's
+        boat (``tests/test_one_solve.py``) at 40 intervals from its 20-interval optimum, a
+        straight path, stops in 0 iterations; started cold, Ipopt left that point for another
+        stationary one (1.133 s instead of 1.097 s) or not, by rounding differences of 1e-16
+        in the start.
+        """
+        other = None if source is None or source.warm_start is None else source.warm_start
+        key = other.key if other is not None else ()
+        if self.lifted_stages or self.path_constraints or key[:3] != self.key[:3]:
+            return None
+        if key[3].lifted or other.lam_g is None or other.mesh is None:
+            return None
+        coarse = ocp_multiple_shooting(self.model, self.path_constraints, key[3])
+        continuity = coarse.constraints.unpack(other.lam_g)["continuity"]
+        tau, coarse_tau = _nodes_tau(mesh)[1:], _nodes_tau(other.mesh)[1:]
+        rows = np.vstack([np.interp(tau, coarse_tau, row) for row in continuity])
+        ends = coarse.variables.unpack(other.lam_w)
+        blocks = self.variables.unpack(np.zeros(self.variables.size))
+        blocks["nodes"][:, 0], blocks["nodes"][:, -1] = ends["nodes"][:, 0], ends["nodes"][:, -1]
+        blocks["duration"] = ends["duration"]
+        return self.variables.pack(blocks), self.constraints.pack({"continuity": rows})
+
     def _node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Scaled controls at the nodes (each interval's at its start, the last at its end;
         a continuous control's own values there)."""

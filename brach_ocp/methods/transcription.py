@@ -8,7 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from brach_ocp.methods.ipopt import COLD, WARM, NlpResult, failed_nlp, matching_start, warm_or_cold
+from brach_ocp.methods.ipopt import (
+    COLD,
+    INTERPOLATED,
+    WARM,
+    NlpResult,
+    failed_nlp,
+    matching_start,
+    warm_or_cold,
+)
 from brach_ocp.methods.ocp_common import interval_misses, with_neighbours
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, WarmStart
@@ -88,9 +96,23 @@ class Transcription:
         lbx, ubx, lbg, ubg = self._bounds(problem)
         parameters = np.concatenate([problem.parameter_vector, mesh])
         arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        start = self.matching_start(warm)
+        start, kind = self.matching_start(warm), WARM
         if start is not None:
             arguments |= {"x0": start.w, "lam_x0": start.lam_w, "lam_g0": start.lam_g}
         else:
-            arguments["x0"] = self.guess(problem, coarse or warm, mesh)
-        return warm_or_cold(self._solvers, arguments, COLD if start is None else WARM), mesh
+            source = coarse or warm
+            arguments["x0"] = self.guess(problem, source, mesh)
+            duals = self.interpolated_duals(source, mesh)
+            if duals is None:
+                kind = COLD
+            else:
+                arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
+                kind = INTERPOLATED
+        return warm_or_cold(self._solvers, arguments, kind), mesh
+
+    def interpolated_duals(
+        self, source: Solution | None, mesh: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Multipliers for a start interpolated from ``source`` onto ``mesh`` (``lam_x``,
+        ``lam_g``), or None: none is interpolated here (a subclass may)."""
+        return None
