@@ -21,8 +21,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from brach_ocp.methods.direct import lagrange_matrix
 from brach_ocp.methods.ladder import refinement_ladder, termination_error
+from brach_ocp.methods.lagrange import lagrange_matrix
 from brach_ocp.methods.resimulation import (
     DENSE_POINTS,
     chained_model_resimulator,
