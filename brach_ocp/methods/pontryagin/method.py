@@ -25,11 +25,16 @@ class OcpIndirectOptions:
         Newton tolerance on the scaled residuals.
     max_iter : int
         Newton iteration limit.
+    accuracy : float
+        Largest relative final-time error estimate of an accepted solution
+        (:func:`~brach_ocp.methods.pontryagin.shooting.final_time_estimate`,
+        ``stats["error_estimate"]``); above it the answer is ``NOT_CONVERGED``.
     """
 
     segments: int = bounded(16, 1, 2000)
     tol: float = bounded(1e-10, 1e-14, 1e-2)
     max_iter: int = bounded(50, 1, 10000)
+    accuracy: float = bounded(1e-8, 1e-14, 1.0)
 
 
 class OcpIndirectMethod:
@@ -42,18 +47,12 @@ class OcpIndirectMethod:
     def solve(
         self, problem: OcpProblem, options: OcpIndirectOptions, guess: Solution | None
     ) -> Solution:
-        """Start from the direct costates (NLP multipliers), then shoot; a problem with free
+        """Start from the direct costates (NLP multipliers), then shoot, over a free span
+        (closed by ``H(s_f) = 0``) or a fixed one (docs/model.md §5); a problem with free
         initial states is ``UNSUPPORTED`` (the shooting starts from fixed ones), and so is one
-        with a fixed span (the shooting closes on ``H(s_f) = 0``, a free span's condition)
-        and one whose direct start holds a state or control bound or a path constraint
-        active (:func:`~brach_ocp.methods.pontryagin.shooting.active_constraints`: the
-        conditions leave them out, docs/model.md §5), its message naming them."""
-        if problem.fixed_span:
-            message = (
-                "method 'indirect' solves for a free span (H = 0 at the end); the span is fixed "
-                f"here at {problem.duration_bounds[0]:g} (use collocation or multiple_shooting)"
-            )
-            return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
+        whose direct start holds a state or control bound or a path constraint active
+        (:func:`~brach_ocp.methods.pontryagin.shooting.active_constraints`: the conditions
+        leave them out, docs/model.md §5), its message naming them."""
         if problem.free_initial:
             free = ", ".join(problem.free_initial)
             message = (
@@ -77,6 +76,8 @@ class OcpIndirectMethod:
                 "are not built (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
-        solution = solve_pontryagin(problem, guess, options.segments, options.tol, options.max_iter)
+        solution = solve_pontryagin(
+            problem, guess, options.segments, options.tol, options.max_iter, options.accuracy
+        )
         solution.method = self.name
         return solution

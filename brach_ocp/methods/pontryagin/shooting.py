@@ -7,11 +7,13 @@ grid and accepts it only if it verifies:
 
 * the shooting residuals recomputed on the output integration are small;
 * ``∂H/∂u`` stays zero along the path;
-* where the model is autonomous, ``H`` is constant and zero (free final time, docs/model.md §5);
-  the costate of every cyclic state is constant (``model.first_integrals()``);
+* where the model is autonomous, ``H`` is constant, and zero for a free span (docs/model.md
+  §5); the costate of every cyclic state is constant (``model.first_integrals()``);
 * a state named ``v`` stays positive (docs/model.md §10);
 * the state and control bounds, the duration bounds and the path constraints of the problem
-  hold: the method assumes they are inactive, so a path that violates one does not solve it.
+  hold: the method assumes they are inactive, so a path that violates one does not solve it;
+* the relative error estimate of the final time (:func:`final_time_estimate`) is within the
+  accuracy.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from brach_ocp.methods.pontryagin.system import (
     quiet_casadi,
 )
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.solution import INDEPENDENT, Solution, Status, failure
 
 METHOD = "pontryagin"
 #: CVODES tolerance (absolute and relative) of every integration.
@@ -49,6 +51,11 @@ HAMILTONIAN_TOL = 1e-6
 COSTATE_DRIFT_TOL = 1e-6
 #: Output points per segment, both ends included.
 POINTS_PER_SEGMENT = 401
+#: :func:`final_time_estimate` is this multiple of the measured change: it covers the reference
+#: integration's own error, as in the glide's bound of the same form (near the glide's
+#: constant-drag limit the reference at a 100 times tighter tolerance recovers 97 % of the
+#: error; :func:`brach_ocp.methods.indirect.verification.final_time_bound`).
+ESTIMATE_SAFETY = 2.0
 
 
 @dataclass
@@ -67,14 +74,16 @@ def solve_pontryagin(
     segments: int = 1,
     tol: float = 1e-10,
     max_iter: int = 50,
+    accuracy: float = 1e-8,
 ) -> Solution:
     """Solve ``problem`` by shooting on its Pontryagin conditions (docs/model.md §5).
 
     Parameters
     ----------
     problem : OcpProblem
-        Minimum of ``∫ L ds`` with free final ``s``; every initial state fixed, final states
-        fixed or free. Bounds and path constraints are assumed inactive (and checked).
+        Minimum of ``∫ L ds`` with a free final ``s`` (``H(s_f) = 0``) or a fixed one (the
+        span is data); every initial state fixed, final states fixed or free. Bounds and path
+        constraints are assumed inactive (and checked).
     start : Solution or mapping
         A solution whose ``samples`` carry ``"t"``, states, controls and ``"lambda_<state>"``,
         a glide-family solution with ``lam`` (converted by
@@ -87,34 +96,39 @@ def solve_pontryagin(
         Newton tolerance on the max norm of the scaled residuals.
     max_iter : int
         Newton iterations.
+    accuracy : float
+        Largest relative final-time error estimate of an accepted extremal
+        (:func:`final_time_estimate`, ``stats["error_estimate"]``).
 
     Returns
     -------
     Solution
-        ``Status.SOLVED`` with ``samples`` (the independent variable, states, controls,
-        ``"lambda_<state>"``, ``"H"``) if the extremal verifies; otherwise ``NOT_CONVERGED``,
-        ``VERIFICATION_FAILED`` or ``SPEED_LIMIT`` and the reason in ``message``.
+        ``Status.SOLVED`` with ``samples`` (the independent variable as ``"t"``, states,
+        controls, ``"lambda_<state>"``, ``"H"``) if the extremal verifies; otherwise
+        ``NOT_CONVERGED``, ``VERIFICATION_FAILED`` or ``SPEED_LIMIT`` and the reason in
+        ``message``.
 
     Raises
     ------
     ValueError
-        For ``segments < 1``, ``tol <= 0`` or ``max_iter < 1``.
+        For ``segments < 1``, ``tol <= 0``, ``max_iter < 1`` or ``accuracy <= 0``.
     """
-    if segments < 1 or not tol > 0 or max_iter < 1:
+    if segments < 1 or not tol > 0 or max_iter < 1 or not accuracy > 0:
         raise ValueError(
-            f"segments, tol, max_iter: expected >= 1, > 0, >= 1, got {segments}, {tol}, {max_iter}"
+            "segments, tol, max_iter, accuracy: expected >= 1, > 0, >= 1, > 0, got "
+            f"{segments}, {tol}, {max_iter}, {accuracy}"
         )
     clock = time.perf_counter()
-    settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter)
+    settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter, problem.fixed_span)
     fixed = tuple(name for name in problem.model.states if name in problem.final)
     system = pontryagin_system(problem.model, fixed, settings)
     with quiet_casadi():
-        solution = _solve(problem, system, start)
+        solution = _solve(problem, system, start, accuracy)
     solution.stats["wall_time"] = time.perf_counter() - clock
     return solution
 
 
-def _solve(problem: OcpProblem, system: PontryaginSystem, start) -> Solution:
+def _solve(problem: OcpProblem, system: PontryaginSystem, start, accuracy: float) -> Solution:
     """Start, Newton, then the verified extremal or the reason of failure."""
     data, segments = system.data(problem), system.segments
     try:
@@ -126,7 +140,7 @@ def _solve(problem: OcpProblem, system: PontryaginSystem, start) -> Solution:
     newton = _newton(system, w0, data)
     if not newton.success:
         return _failure(problem, newton.message, segments, newton.iterations)
-    solution = _extremal(problem, system, newton, data)
+    solution = _extremal(problem, system, newton, data, accuracy)
     solution.stats["iterations"] = newton.iterations
     return solution
 
@@ -161,17 +175,24 @@ def _shooting_name(segments: int) -> str:
     return "single shooting" if segments == 1 else f"multiple shooting ({segments} segments)"
 
 
-def _extremal(problem: OcpProblem, system: PontryaginSystem, newton: Newton, data) -> Solution:
+def _extremal(
+    problem: OcpProblem, system: PontryaginSystem, newton: Newton, data, accuracy: float
+) -> Solution:
     """Integrate the converged unknowns on the output grid, verify and wrap up."""
     where = _shooting_name(system.segments)
     try:
-        big_w, residual = system.trajectory(POINTS_PER_SEGMENT)(newton.w, data)
+        big_w, residual, flight = system.trajectory(POINTS_PER_SEGMENT)(newton.w, data)
         path = _path(problem, system, newton.w, np.array(big_w))
     except RuntimeError as error:
         message = f"{where}: {casadi_message(error)}"
         return failure(problem, METHOD, Status.NOT_CONVERGED, message, segments=system.segments)
-    checks = _checks(problem, path, np.array(residual).ravel())
+    # the span of a model in its own independent variable, as sampled (same value to an ulp)
+    final = float(flight) if system.reports_cost else float(path["samples"][INDEPENDENT][-1])
+    estimate = final_time_estimate(system, newton.w, data, final)
+    checks = _checks(problem, system, path, np.array(residual).ravel())
     status, verdict = _verdict(checks, system.settings.tol)
+    if status is Status.SOLVED:
+        status, verdict = _accuracy_verdict(verdict, estimate, accuracy)
     if status is Status.SOLVED:
         verdict = f"{verdict} after {newton.iterations} Newton iterations"
     return Solution(
@@ -179,23 +200,78 @@ def _extremal(problem: OcpProblem, system: PontryaginSystem, newton: Newton, dat
         method=METHOD,
         status=status,
         message=f"{where}: {verdict}",
-        final_time=float(path["samples"][problem.model.independent.name][-1]),
-        stats={"segments": system.segments},
+        final_time=final,
+        stats={"segments": system.segments, "error_estimate": estimate},
         samples=path["samples"],
         extras={"residual_norm": checks["residual"], "checks": checks, "w": newton.w},
     )
+
+
+def final_time_estimate(
+    system: PontryaginSystem, w: np.ndarray, data: np.ndarray, final_time: float
+) -> float:
+    """Relative estimate of the error of the final time of the root ``w``.
+
+    Newton solved the residuals ``r(w) = 0`` of one integration at the integrator tolerance,
+    to its own tolerance: ``w`` is consistent with that integration, its time need not be
+    right. Both errors, the integrator's and Newton's, are measured against a reference
+    integration at a tighter tolerance (:attr:`~brach_ocp.methods.pontryagin.system.
+    PontryaginSystem.time_check`, the glide's bound of docs/model.md §5 for any model): to
+    first order the root of its residuals ``r_ref`` is ``w - J⁻¹ r_ref``
+    (``J = ∂r_ref/∂w``), whose time is ``T_ref - ∇T_ref · J⁻¹ r_ref``. ``T`` is the span for a
+    model in its own independent variable (an unknown for a free span: ``T_ref = T``; exact
+    for a fixed one) and the integrated cost ``∫ dt`` for one derived by a change of
+    independent variable.
+
+    Parameters
+    ----------
+    system : PontryaginSystem
+        The system ``w`` solves.
+    w : numpy.ndarray
+        The converged unknowns.
+    data : numpy.ndarray
+        The problem's data vector (:meth:`~brach_ocp.methods.pontryagin.system.
+        PontryaginSystem.data`).
+    final_time : float
+        The final time ``T`` of the output integration.
+
+    Returns
+    -------
+    float
+        :data:`ESTIMATE_SAFETY` times ``|T_ref - T| + |∇T_ref · J⁻¹ r_ref|``, relative to
+        ``T``; ``inf`` if the reference integration fails or ``J`` is singular.
+    """
+    try:
+        out = system.time_check(w, data)
+        step = np.linalg.solve(np.array(out[3]), np.array(out[1]).ravel())
+    except (RuntimeError, np.linalg.LinAlgError):
+        return math.inf
+    shift = float(np.array(out[2]).ravel() @ step)
+    estimate = ESTIMATE_SAFETY * (abs(float(out[0]) - final_time) + abs(shift)) / abs(final_time)
+    return estimate if math.isfinite(estimate) else math.inf
+
+
+def _accuracy_verdict(verdict: str, estimate: float, accuracy: float) -> tuple[Status, str]:
+    """``SOLVED`` with the estimate in the verdict if it is within ``accuracy``, else
+    ``NOT_CONVERGED`` naming both."""
+    if not estimate <= accuracy:
+        return Status.NOT_CONVERGED, (
+            f"final-time error estimate {estimate:.3g} above accuracy {accuracy:.3g} "
+            f"({verdict})"
+        )
+    return Status.SOLVED, f"{verdict}, final-time error estimate {estimate:.1e}"
 
 
 def _path(problem: OcpProblem, system: PontryaginSystem, w: np.ndarray, big_w: np.ndarray):
     """Physical samples with ``H``, the scaled ``H_u`` and the scaled costates on the grid."""
     n, points = system.segments, POINTS_PER_SEGMENT
     scales = system.numeric_scales(problem.parameter_vector)
-    duration = float(system.unknowns.unpack(w)["duration"][0, 0])
+    duration = system.scaled_duration(w, problem)
     sigma = np.tile(np.linspace(0.0, 1.0, points), n)
     k = np.repeat(np.arange(n), points)
     parameters = np.repeat(problem.parameter_vector[:, None], n * points, 1)
     q = np.vstack([parameters, np.full(n * points, duration), k])
-    _, hamiltonian, h_u = system.scaled_rates.map(n * points)(sigma[None, :], big_w, q)
+    _, hamiltonian, h_u, _ = system.scaled_rates.map(n * points)(sigma[None, :], big_w, q)
     keep = np.ones(n * points, dtype=bool)
     keep[points::points] = False  # a segment's first point repeats the previous one's last
     n_z = system.n_z
@@ -205,7 +281,7 @@ def _path(problem: OcpProblem, system: PontryaginSystem, w: np.ndarray, big_w: n
     model = problem.model
     names = [*model.states, *(f"lambda_{name}" for name in model.states), *model.controls]
     s = float(scales["s_scale"][0]) * duration * (k + sigma) / n
-    samples = {model.independent.name: s[keep]}
+    samples = {INDEPENDENT: s[keep]}
     samples |= {name: physical[row] for row, name in enumerate(names)}
     samples["H"] = np.array(hamiltonian).ravel()[keep]
     return {
@@ -215,7 +291,9 @@ def _path(problem: OcpProblem, system: PontryaginSystem, w: np.ndarray, big_w: n
     }
 
 
-def _checks(problem: OcpProblem, path: dict, residual: np.ndarray) -> dict:
+def _checks(
+    problem: OcpProblem, system: PontryaginSystem, path: dict, residual: np.ndarray
+) -> dict:
     """The measured quantities of the verification (see the module docstring)."""
     model, samples = problem.model, path["samples"]
     integrals = model.first_integrals()
@@ -231,7 +309,11 @@ def _checks(problem: OcpProblem, path: dict, residual: np.ndarray) -> dict:
         },
         "violations": _violations(problem, samples),
     }
-    if "H" in integrals:
+    if "H" in integrals and problem.fixed_span:
+        scales = system.numeric_scales(problem.parameter_vector)
+        scaled = samples["H"] * float(scales["s_scale"][0] / scales["c_scale"][0])
+        checks["H_drift"] = float(np.max(np.abs(scaled - scaled[0])))
+    elif "H" in integrals:
         checks["H"] = float(np.max(np.abs(samples["H"])))
     if "v" in model.states:
         checks["min_v"] = float(np.min(samples["v"]))
@@ -246,9 +328,8 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
         for name, (low, high) in bounds.items()
         if np.min(samples[name]) < low or np.max(samples[name]) > high
     ]
-    model = problem.model
     low, high = problem.duration_bounds
-    if not low <= samples[model.independent.name][-1] <= high:
+    if not (problem.fixed_span or low <= samples[INDEPENDENT][-1] <= high):
         found.append(f"the duration outside [{low:g}, {high:g}]")
     rows = path_rows(problem, samples)
     for constraint, values in zip(problem.path_constraints, rows, strict=True):
@@ -262,10 +343,10 @@ def path_rows(problem: OcpProblem, samples: Mapping) -> np.ndarray:
     (:func:`~brach_ocp.methods.collocation_interval.path_values`)."""
     model = problem.model
     if not problem.path_constraints:
-        return np.zeros((0, np.size(samples[model.independent.name])))
+        return np.zeros((0, np.size(samples[INDEPENDENT])))
     z = np.vstack([samples[name] for name in model.states])
     u = np.vstack([samples[name] for name in model.controls])
-    s = np.asarray(samples[model.independent.name], dtype=float)[None, :]
+    s = np.asarray(samples[INDEPENDENT], dtype=float)[None, :]
     p = np.repeat(problem.parameter_vector[:, None], s.shape[1], 1)
     rows = path_values(model, problem.path_constraints, s, z, u, p)
     return np.array(rows).reshape(len(problem.path_constraints), s.shape[1])
@@ -288,7 +369,7 @@ def active_constraints(problem: OcpProblem, solution: Solution) -> list[str]:
     does not count; a sample within :data:`ACTIVE_TOL` reference scales of a bound does.
     """
     model, samples = problem.model, solution.samples
-    s = np.asarray(samples[model.independent.name], dtype=float)
+    s = np.asarray(samples[INDEPENDENT], dtype=float)
     inner = np.ones(s.size, dtype=bool)
     scaling = Scaling.numeric(problem)
     scales = dict(zip(model.states.names, scaling.state_scale, strict=True))
@@ -338,6 +419,8 @@ def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
     measured = {"∂H/∂u": (checks["H_u"], HAMILTONIAN_TOL)}
     if "H" in checks:
         measured["|H|"] = (checks["H"], HAMILTONIAN_TOL)
+    if "H_drift" in checks:
+        measured["the drift of H"] = (checks["H_drift"], HAMILTONIAN_TOL)
     drifts = checks["costate_drift"].items()
     measured |= {f"the drift of lambda_{k}": (d, COSTATE_DRIFT_TOL) for k, d in drifts}
     for what, (value, tolerance) in measured.items():

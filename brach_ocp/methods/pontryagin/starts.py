@@ -5,11 +5,14 @@ A start is turned into the scaled unknowns of a
 
 * **samples** (named columns ``"t"`` (the independent variable), states, controls and
   ``"lambda_<state>"``, as in :attr:`brach_ocp.solution.Solution.samples`) are interpolated at
-  ``s = 0`` and at the inner nodes; their last ``"t"`` is the duration;
+  ``s = 0`` and at the inner nodes; their last ``"t"`` is the duration of a free span;
 * a **glide solution** without those columns (``x, y, v, t, slope`` and the multiplier ``lam``
   of (20)) is converted by :func:`costates_from_glide_solution`;
 * a **guess** ``{"duration": T, "lambda_<state>": λ(0) for every state, <control>: u(0)}`` is
-  propagated through the segments to give the node values.
+  propagated through the segments to give the node values (without ``"duration"`` for a
+  fixed span).
+
+A fixed span is the problem's own (``OcpProblem.duration_bounds``), whatever the start says.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from brach_ocp.methods.pontryagin.system import PontryaginSystem
 from brach_ocp.model.glide import GLIDE_STATES
 from brach_ocp.model.ocp import OptimalControlModel
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution
+from brach_ocp.solution import INDEPENDENT, Solution
 
 
 @bounded_cache
@@ -118,8 +121,8 @@ def start_vector(system: PontryaginSystem, problem: OcpProblem, start: Solution 
     if samples is None:
         return _propagated(system, problem, start)
     model = system.model
-    t = _column(samples, model.independent.name)
-    duration = float(t[-1] - t[0])
+    t = _column(samples, INDEPENDENT)
+    duration = _span(problem) if problem.fixed_span else float(t[-1] - t[0])
     nodes = t[0] + duration * np.arange(system.segments) / system.segments
     names = _w_names(model)
     values = np.vstack([np.interp(nodes, t, _column(samples, name)) for name in names])
@@ -165,10 +168,16 @@ def _scaled(system: PontryaginSystem, problem: OcpProblem, w: np.ndarray, durati
     }
 
 
+def _span(problem: OcpProblem) -> float:
+    """The fixed span of ``problem``."""
+    return float(problem.duration_bounds[0])
+
+
 def _propagated(system: PontryaginSystem, problem: OcpProblem, guess: Mapping) -> np.ndarray:
     """Unknowns from a guess at ``s = 0``, the nodes by integrating segment by segment."""
     model = system.model
-    entries = ["duration", *(f"lambda_{name}" for name in model.states), *model.controls]
+    entries = [*(f"lambda_{name}" for name in model.states), *model.controls]
+    entries = entries if problem.fixed_span else ["duration", *entries]
     missing = [name for name in entries if name not in guess]
     if missing:
         raise ValueError(f"start: expected guess entries {missing}, got {sorted(guess)}")
@@ -178,6 +187,8 @@ def _propagated(system: PontryaginSystem, problem: OcpProblem, guess: Mapping) -
         values = [math.nan]
     if not all(math.isfinite(value) for value in values):
         raise ValueError(f"start: expected finite numbers in the guess, got {dict(guess)}")
+    if problem.fixed_span:
+        values = [_span(problem), *values]
     initial = [*model.states.pack(problem.initial), *values[1:]]
     scaled = _scaled(system, problem, np.array(initial)[:, None], values[0])
     state, nodes = scaled["w"][:, 0], []

@@ -7,18 +7,25 @@ For a model ``dz/ds = f(s, z, u, p)`` with running cost ``L`` and Hamiltonian
   (:attr:`~brach_ocp.model.ocp.OptimalControlModel.pontryagin`), so that ``∂H/∂u`` keeps the
   value it has at ``s = 0``, where it is set to zero by a residual;
 * at ``s = T``: ``z_i(T)`` equals its target for every fixed final state, ``λ_i(T) = 0`` for
-  every free one (transversality), and ``H(T) = 0`` for the free final value ``T``.
+  every free one (transversality), and ``H(T) = 0`` for a free span ``T``; a fixed span (the
+  glide's graph form over ``x1 - x0``, docs/model.md §3) is data, not an unknown, and has no
+  condition on ``H``.
+
+A model derived by a change of independent variable reports the optimal cost ``∫ L ds = ∫ dt``
+as its final time (docs/model.md §3): its integrations carry that cost as a quadrature.
 
 Everything is scaled by the model's references (docs/model.md §9): ``Z = (z - z_ref) / z_scale``,
-``Λ = λ z_scale / s_scale`` (a costate is a sensitivity of the cost, which has the scale of the
+``Λ = λ z_scale / c_scale`` (a costate is a sensitivity of the cost, whose scale ``c_scale`` is
+that of the original model's independent variable, the time: ``s_scale`` for a model in its own
 independent variable), ``U = (u - u_ref) / u_scale`` (controls without a reference are left as
 they are) and ``T̂ = T / s_scale``. Each of the ``n`` equal segments is integrated over a local
 ``σ ∈ [0, 1]`` with ``s = s_scale T̂ (k + σ) / n``.
 
-The unknowns are ``Λ(0)``, ``U(0)``, ``T̂`` and, for multiple shooting, the scaled ``W`` at the
-inner nodes; the residuals add the continuity of ``W`` at those nodes. The built functions take
-the data ``d = (p, z(0), targets)`` as their last argument, so one built system serves every
-problem of a model with the same fixed final states.
+The unknowns are ``Λ(0)``, ``U(0)``, ``T̂`` (for a free span) and, for multiple shooting, the
+scaled ``W`` at the inner nodes; the residuals add the continuity of ``W`` at those nodes. The
+built functions take the data ``d = (p, z(0), targets)`` (and the span ``T``, when fixed) as
+their last argument, so one built system serves every problem of a model with the same fixed
+final states and the same kind of span.
 """
 
 from __future__ import annotations
@@ -49,6 +56,11 @@ CVODES_OPTIONS = {
     "show_eval_warnings": False,
 }
 
+#: The reference integration of the final-time estimate (:meth:`PontryaginSystem.time_check`)
+#: runs at the integrator tolerance divided by this factor, and no tighter than the floor
+#: (CVODES refuses tolerances near the unit roundoff: ``CV_TOO_MUCH_ACC`` at 1e-16).
+REFERENCE_FACTOR, REFERENCE_FLOOR = 100.0, 1e-15
+
 
 @contextlib.contextmanager
 def quiet_casadi() -> Iterator[None]:
@@ -67,26 +79,29 @@ class ShootingSettings:
     integrator_tol: float
     tol: float
     max_iter: int
+    fixed_span: bool = False
 
 
 #: The offsets and scales of :class:`Scales`, by name.
-SCALE_NAMES = ("z_offset", "z_scale", "lam_scale", "u_offset", "u_scale", "s_scale")
+SCALE_NAMES = ("z_offset", "z_scale", "lam_scale", "u_offset", "u_scale", "s_scale", "c_scale")
 
 
 @dataclass(frozen=True)
 class Scales:
-    """Offsets and scales of ``z``, ``u`` and ``s``: SX or MX expressions in the parameters."""
+    """Offsets and scales of ``z``, ``u``, ``s`` and the cost (``c_scale``): SX or MX
+    expressions in the parameters."""
 
     z_offset: Any
     z_scale: Any
     u_offset: Any
     u_scale: Any
     s_scale: Any
+    c_scale: Any
 
     @property
     def lam_scale(self) -> Any:
-        """``s_scale / z_scale``: the physical costate per unit of the scaled one."""
-        return self.s_scale / self.z_scale
+        """``c_scale / z_scale``: the physical costate per unit of the scaled one."""
+        return self.c_scale / self.z_scale
 
     def physical(self, big_z, big_lam, big_u) -> tuple:
         """``(z, λ, u)`` from their scaled values."""
@@ -100,7 +115,8 @@ class Scales:
 def model_scales(model: OptimalControlModel, p) -> Scales:
     """The scales of docs/model.md §9 from ``model.references`` at parameters ``p``.
 
-    A variable the references do not name has offset 0 and scale 1.
+    A variable the references do not name has offset 0 and scale 1; the cost has the scale of
+    the original model's independent variable (the time), by default that of ``s``.
     """
     refs = model.references(model.parameters.split(p)) if model.references else {}
 
@@ -112,7 +128,8 @@ def model_scales(model: OptimalControlModel, p) -> Scales:
     z_offset, z_scale = pair(model.states)
     u_offset, u_scale = pair(model.controls)
     s_scale = refs.get(model.independent.name, (0, 1))[1]
-    return Scales(z_offset, z_scale, u_offset, u_scale, ca.vertcat(s_scale))
+    c_scale = refs.get(model.original.independent.name, (0, s_scale))[1]
+    return Scales(z_offset, z_scale, u_offset, u_scale, ca.vertcat(s_scale), ca.vertcat(c_scale))
 
 
 class PontryaginSystem:
@@ -126,7 +143,7 @@ class PontryaginSystem:
     fixed : tuple of str
         The states whose final value is fixed (in the model's state order); the others are free.
     settings : ShootingSettings
-        Segments, tolerances and Newton iterations.
+        Segments, tolerances, Newton iterations and whether the span is fixed.
     """
 
     def __init__(
@@ -136,14 +153,18 @@ class PontryaginSystem:
         self.n_z, self.n_u = len(model.states), len(model.controls)
         self.n_w = 2 * self.n_z + self.n_u
         n_p = len(model.parameters)
-        self.n_data = n_p + self.n_z + len(fixed)
+        self.n_data = n_p + self.n_z + len(fixed) + int(settings.fixed_span)
         self.unknowns = Layout()
         self._lam0 = self.unknowns.add_expression("lam0", ca.MX.sym("lam0", self.n_z))
         self._u0 = self.unknowns.add_expression("u0", ca.MX.sym("u0", self.n_u))
-        self._duration = self.unknowns.add_expression("duration", ca.MX.sym("duration"))
+        if not settings.fixed_span:
+            self._duration = self.unknowns.add_expression("duration", ca.MX.sym("duration"))
         n = settings.segments
         self._nodes = self.unknowns.add_expression("nodes", ca.MX.sym("nodes", self.n_w, n - 1))
         self._data = ca.MX.sym("data", self.n_data)
+        if settings.fixed_span:
+            p = self.split_data(self._data)[0]
+            self._duration = self._data[-1] / model_scales(model, p).s_scale
         self._trajectories: dict[int, ca.Function] = {}
 
     @property
@@ -151,14 +172,23 @@ class PontryaginSystem:
         """Number of shooting segments (1: single shooting)."""
         return self.settings.segments
 
+    @property
+    def reports_cost(self) -> bool:
+        """True for a model derived by a change of independent variable: its final time is the
+        optimal cost ``∫ L ds = ∫ dt`` (docs/model.md §3), integrated as a quadrature."""
+        return self.model.original is not self.model
+
     def split_data(self, data):
         """``(p, z(0), targets)`` from the data vector ``d``."""
-        n_p = len(self.model.parameters)
-        return data[:n_p], data[n_p : n_p + self.n_z], data[n_p + self.n_z :]
+        n_p, n_z = len(self.model.parameters), self.n_z
+        return data[:n_p], data[n_p : n_p + n_z], data[n_p + n_z : n_p + n_z + len(self.fixed)]
 
     @cached_property
     def scaled_rates(self) -> ca.Function:
-        """``(σ, W, q) -> (dW/dσ, H, H_u)`` on one segment, ``q = (p, T̂, k)``."""
+        """``(σ, W, q) -> (dW/dσ, H, H_u, dJ/dσ)`` on one segment, ``q = (p, T̂, k)``: ``H_u``
+        in units of ``c_scale / (s_scale u_scale)`` (``1 / u_scale`` for a model in its own
+        independent variable, where ``c_scale = s_scale``), ``J`` the cost in units of
+        ``c_scale``."""
         model = self.model
         sigma, w = ca.SX.sym("sigma"), ca.SX.sym("W", self.n_w)
         p = model.parameters.symbol("p")
@@ -170,27 +200,35 @@ class PontryaginSystem:
         s = span * (k + sigma)
         hamiltonian, f, d_lam, h_u, d_u = model.pontryagin(s, z, lam, u, p)
         rate = span * ca.vertcat(f / scales.z_scale, d_lam / scales.lam_scale, d_u / scales.u_scale)
+        cost_rate = span * model.dynamics(s, z, u, p)[1] / scales.c_scale
+        if self.reports_cost:
+            h_u = h_u * scales.s_scale / scales.c_scale
         q = ca.vertcat(p, duration, k)
         return ca.Function(
             f"{model.name}_pontryagin_scaled",
             [sigma, w, q],
-            [rate, hamiltonian, h_u * scales.u_scale],
+            [rate, hamiltonian, h_u * scales.u_scale, cost_rate],
             ["sigma", "W", "q"],
-            ["dW", "H", "H_u"],
+            ["dW", "H", "H_u", "dJ"],
         )
 
     def _split_w(self, w) -> tuple:
         n_z = self.n_z
         return w[:n_z], w[n_z : 2 * n_z], w[2 * n_z :]
 
-    def integrator(self, name: str, grid) -> ca.Function:
-        """CVODES over ``σ`` on ``grid`` (a float for the end only) at the settings' tolerance."""
+    def integrator(self, name: str, grid, tol: float | None = None) -> ca.Function:
+        """CVODES over ``σ`` on ``grid`` (a float for the end only) at ``tol`` (by default the
+        settings' integrator tolerance), with the cost as a quadrature (in its error test) where
+        it is the final time (:attr:`reports_cost`)."""
         sigma, w = ca.SX.sym("sigma"), ca.SX.sym("W", self.n_w)
         q = ca.SX.sym("q", len(self.model.parameters) + 2)
-        rate = self.scaled_rates(sigma, w, q)[0]
-        dae = {"t": sigma, "x": w, "p": q, "ode": rate}
-        tol = self.settings.integrator_tol
+        rates = self.scaled_rates(sigma, w, q)
+        dae = {"t": sigma, "x": w, "p": q, "ode": rates[0]}
+        tol = self.settings.integrator_tol if tol is None else tol
         options = {**CVODES_OPTIONS, "abstol": tol, "reltol": tol}
+        if self.reports_cost:
+            dae["quad"] = rates[3]
+            options["quad_err_con"] = True
         return ca.integrator(name, "cvodes", dae, 0.0, grid, options)
 
     def _segment_data(self):
@@ -217,6 +255,13 @@ class PontryaginSystem:
         values = self.scales(p=parameters)
         return {name: np.array(values[name]).ravel() for name in SCALE_NAMES}
 
+    def scaled_duration(self, w: np.ndarray, problem) -> float:
+        """``T̂`` of the unknowns ``w``, or of the problem's fixed span."""
+        if self.settings.fixed_span:
+            span = problem.duration_bounds[0]
+            return span / float(self.numeric_scales(problem.parameter_vector)["s_scale"][0])
+        return float(self.unknowns.unpack(w)["duration"][0, 0])
+
     @cached_property
     def step(self) -> ca.Function:
         """One segment: ``(W(0), q) -> W(1)``."""
@@ -224,7 +269,8 @@ class PontryaginSystem:
 
     @cached_property
     def residual(self) -> ca.Function:
-        """``(w, d) -> r``: continuity, ``H_u(0)``, final conditions and ``H(T)``."""
+        """``(w, d) -> r``: continuity, ``H_u(0)``, final conditions and, for a free span,
+        ``H(T)``."""
         starts, q = self._segment_data()
         ends = self.step.map(self.segments)(x0=starts, p=q)["xf"]
         residuals = self._residuals(starts, q, ends)
@@ -237,7 +283,6 @@ class PontryaginSystem:
         p, _, targets = self.split_data(self._data)
         scales = model_scales(self.model, p)
         _, h_u0 = self._hamiltonian(0, starts[:, 0], q[:, 0])
-        hamiltonian_end, _ = self._hamiltonian(1, ends[:, n - 1], q[:, n - 1])
         big_z, big_lam, _ = self._split_w(ends[:, n - 1])
         targets = ca.vertsplit(targets) if self.fixed else []
         final = []
@@ -248,12 +293,22 @@ class PontryaginSystem:
                 final.append(big_z[index] - (target - offset) / scale)
             else:
                 final.append(big_lam[index])
-        return ca.vertcat(ca.vec(ends[:, : n - 1] - self._nodes), h_u0, *final, hamiltonian_end)
+        if not self.settings.fixed_span:
+            final.append(self._hamiltonian(1, ends[:, n - 1], q[:, n - 1])[0])
+        return ca.vertcat(ca.vec(ends[:, : n - 1] - self._nodes), h_u0, *final)
 
     def _hamiltonian(self, sigma, w, q) -> tuple:
         """``H`` and the scaled ``H_u`` at local ``σ`` of a segment (symbolic ``W`` and ``q``)."""
-        _, hamiltonian, h_u = self.scaled_rates(sigma, w, q)
+        _, hamiltonian, h_u, _ = self.scaled_rates(sigma, w, q)
         return hamiltonian, h_u
+
+    def _final_time(self, quadratures, p):
+        """The physical final time: the integrated cost (``n`` segment quadratures, in units of
+        ``c_scale``) where it is the time, else the span ``s_scale T̂``."""
+        scales = model_scales(self.model, p)
+        if self.reports_cost:
+            return scales.c_scale * ca.sum2(quadratures)
+        return scales.s_scale * self._duration
 
     @cached_property
     def rootfinder(self) -> ca.Function:
@@ -278,9 +333,40 @@ class PontryaginSystem:
             },
         )
 
+    @property
+    def reference_tol(self) -> float:
+        """The integrator tolerance of :meth:`time_check`."""
+        return max(self.settings.integrator_tol / REFERENCE_FACTOR, REFERENCE_FLOOR)
+
+    @cached_property
+    def time_check(self) -> ca.Function:
+        """``(w, d) -> (T, r, dT_dw, J)``: the physical final time and the residuals of a
+        reference integration at :attr:`reference_tol`, and their derivatives in ``w``
+        (the final-time estimate of :mod:`~brach_ocp.methods.pontryagin.shooting`). Built on
+        first use and charged to this system's cache entry."""
+        with charged(self):
+            return self._build_time_check()
+
+    def _build_time_check(self) -> ca.Function:
+        reference = self.integrator("pontryagin_reference", 1.0, tol=self.reference_tol)
+        starts, q = self._segment_data()
+        out = reference.map(self.segments)(x0=starts, p=q)
+        p = self.split_data(self._data)[0]
+        flight = self._final_time(out["qf"] if self.reports_cost else None, p)
+        residual = self._residuals(starts, q, out["xf"])
+        w = self.unknowns.vector
+        return ca.Function(
+            "pontryagin_time_check",
+            [w, self._data],
+            [flight, residual, ca.jacobian(flight, w), ca.jacobian(residual, w)],
+            ["w", "d"],
+            ["T", "r", "dT_dw", "J"],
+        )
+
     def trajectory(self, points: int) -> ca.Function:
-        """``(w, d) -> (W, r)`` on ``points`` values of ``σ`` per segment (``n_w × (n points)``),
-        with the residuals recomputed from this integration's segment ends."""
+        """``(w, d) -> (W, r, T)`` on ``points`` values of ``σ`` per segment
+        (``n_w × (n points)``), with the residuals and the physical final time recomputed from
+        this integration's segment ends."""
         if points not in self._trajectories:
             with charged(self):
                 self._trajectories[points] = self._build_trajectory(points)
@@ -290,17 +376,22 @@ class PontryaginSystem:
         n = self.segments
         grid = self.integrator(f"pontryagin_grid_{points}", np.linspace(0.0, 1.0, points))
         starts, q = self._segment_data()
-        out = grid.map(n)(x0=starts, p=q)["xf"]
+        result = grid.map(n)(x0=starts, p=q)
+        out = result["xf"]
         ends = out[:, points - 1 :: points]
         residuals = self._residuals(starts, q, ends)
+        p = self.split_data(self._data)[0]
+        quadratures = result["qf"][:, points - 1 :: points] if self.reports_cost else None
+        flight = self._final_time(quadratures, p)
         w = self.unknowns.vector
-        return ca.Function("pontryagin_trajectory", [w, self._data], [out, residuals])
+        return ca.Function("pontryagin_trajectory", [w, self._data], [out, residuals, flight])
 
     def data(self, problem) -> np.ndarray:
-        """The data vector ``d = (p, z(0), targets)`` of an OcpProblem."""
+        """The data vector ``d = (p, z(0), targets)`` of an OcpProblem, and its span if fixed."""
         initial = self.model.states.pack(problem.initial)
         targets = [problem.final[name] for name in self.fixed]
-        return np.concatenate([problem.parameter_vector, initial, targets])
+        span = [problem.duration_bounds[0]] if self.settings.fixed_span else []
+        return np.concatenate([problem.parameter_vector, initial, targets, span])
 
 
 @bounded_cache
