@@ -256,8 +256,7 @@ def _accuracy_verdict(verdict: str, estimate: float, accuracy: float) -> tuple[S
     ``NOT_CONVERGED`` naming both."""
     if not estimate <= accuracy:
         return Status.NOT_CONVERGED, (
-            f"final-time error estimate {estimate:.3g} above accuracy {accuracy:.3g} "
-            f"({verdict})"
+            f"final-time error estimate {estimate:.3g} above accuracy {accuracy:.3g} ({verdict})"
         )
     return Status.SOLVED, f"{verdict}, final-time error estimate {estimate:.1e}"
 
