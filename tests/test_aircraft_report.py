@@ -97,11 +97,12 @@ def test_the_results_table_has_units_and_the_free_final_state(out):
         assert 10.0 < final < 30.0  # the sailplane ends climbing
 
 
-def test_a_method_without_an_estimate_shows_a_dash_and_no_cell_is_nan(out):
+def test_a_method_without_a_grid_shows_a_dash_and_no_cell_is_nan(out):
     report = (out / "report.md").read_text()
     results = tables(section(report, "Results"))[0]
     indirect = [cells for cells in results if cells[1] == "indirect"]
-    assert indirect and all(cells[-2:] == ["—", "—"] for cells in indirect)  # intervals, estimate
+    assert indirect and all(cells[-2] == "—" for cells in indirect)  # intervals
+    assert all(0 < float(cells[-1]) < 1e-8 for cells in indirect)  # its final-time estimate
     cells = [cell for table in tables(report) for row in table for cell in row]
     assert cells and not [c for c in cells if "nan" in c.lower()]
 

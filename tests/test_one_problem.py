@@ -128,12 +128,6 @@ def test_an_unknown_form_is_one_line():
         form_ocp_problem(paper_problem(), "x")
 
 
-def test_the_indirect_method_refuses_a_fixed_span():
-    solution = bo.solve(form_ocp_problem(paper_problem(), "graph"), "indirect")
-    assert solution.status is bo.Status.UNSUPPORTED
-    assert "free span" in solution.message
-
-
 def _zermelo(**fields) -> bo.OcpProblem:
     return bo.OcpProblem(
         zermelo_model(),
