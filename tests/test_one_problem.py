@@ -184,3 +184,15 @@ def test_a_guess_without_every_state_and_control_is_one_line():
 def test_speed_floor_of_a_start_slower_than_it_is_the_start_speed():
     problem = form_ocp_problem(bo.Problem.benchmark(), "time")
     assert problem.state_bounds["v"] == (0.0, math.inf)
+
+
+def test_with_parameters_is_the_problem_posed_anew_and_checks_the_values():
+    posed = form_ocp_problem(paper_problem("quadratic", 5e-5), "graph")
+    changed = posed.with_parameters({"c": 6e-5})
+    anew = form_ocp_problem(paper_problem("quadratic", 6e-5), "graph")
+    assert changed.parameters == anew.parameters and posed.parameters["c"] == 5e-5
+    assert changed.state_bounds == anew.state_bounds and changed.final == anew.final
+    with pytest.raises(ValueError, match=r"^parameters: expected names among .*, got 'mu'$"):
+        posed.with_parameters({"mu": 0.1})
+    with pytest.raises(ValueError, match=r"^parameters\.c: "):
+        posed.with_parameters({"c": math.nan})

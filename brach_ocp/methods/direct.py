@@ -15,6 +15,7 @@ from brach_ocp.methods.options import BudgetOptions, bounded
 from brach_ocp.methods.transcription import Transcription
 from brach_ocp.model.forms import MAX_SLOPE, MIN_SCALED_SPEED, Form
 from brach_ocp.model.glide_ocp import form_ocp_problem
+from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.model.problem import Problem
 from brach_ocp.solution import Solution, Status, WarmStart, failure
 
@@ -59,6 +60,10 @@ class DirectOptions(BudgetOptions):
     max_intervals: int = bounded(640, 1, 20000)
 
 
+#: Posed problems a glide reading keeps (:meth:`GlideReading.posed`).
+POSED_KEPT = 64
+
+
 class GlideReading:
     """The base of the glide's readings of a direct NLP of any model (``nlp``, a
     :class:`~brach_ocp.methods.transcription.Transcription` of the ``form``'s model): the
@@ -100,9 +105,24 @@ class GlideReading:
         sources = (coarse, warm) if self.guess_from_warm else (coarse,)
         source = next((s for s in sources if solution_of_form(s, self.form.name)), None)
         start = warm if self.matching_start(warm) is not None else None
-        posed = form_ocp_problem(problem, self.form.name)
-        result, mesh = self.nlp.run(posed, start, source, mesh)
+        result, mesh = self.nlp.run(self.posed(problem), start, source, mesh)
         return self._solution(problem, method, result, mesh)
+
+    def posed(self, problem: Problem) -> OcpProblem:
+        """``problem`` as the :class:`OcpProblem` of the form's model
+        (:func:`~brach_ocp.model.glide_ocp.form_ocp_problem`), posed once per model and
+        geometry (its ends, bounds, scaling and guess depend on nothing else; at most
+        :data:`POSED_KEPT` kept) and given this problem's parameters."""
+        key = (problem.time_model, problem.x0, problem.y0, problem.x1, problem.y1)
+        key += (problem.v0, problem.g)
+        kept = self.__dict__.setdefault("_posed", {})
+        if key not in kept:
+            if len(kept) >= POSED_KEPT:
+                kept.clear()
+            kept[key] = form_ocp_problem(problem, self.form.name)
+        posed = kept[key]
+        values = dict(zip(posed.model.parameters.names, problem.parameters, strict=True))
+        return posed if values == posed.parameters else posed.with_parameters(values)
 
 
 def solution_of_form(solution: Solution | None, form: str) -> bool:

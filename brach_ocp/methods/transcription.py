@@ -17,9 +17,12 @@ from brach_ocp.methods.ipopt import (
     matching_start,
     warm_or_cold,
 )
-from brach_ocp.methods.ocp_common import interval_misses, with_neighbours
+from brach_ocp.methods.ocp_common import Scaling, interval_misses, with_neighbours
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Solution, WarmStart
+
+#: Sets of packed bounds a transcription keeps (:meth:`Transcription.bounds`).
+BOUNDS_KEPT = 64
 
 
 class Transcription:
@@ -93,7 +96,7 @@ class Transcription:
         :mod:`~brach_ocp.methods.collocation_nlp`, :mod:`~brach_ocp.methods.multiple_shooting`)."""
         n = self.grid.intervals
         mesh = np.full(n, 1.0 / n) if mesh is None else np.asarray(mesh, dtype=float)
-        lbx, ubx, lbg, ubg = self._bounds(problem)
+        lbx, ubx, lbg, ubg = self.bounds(problem)
         parameters = np.concatenate([problem.parameter_vector, mesh])
         arguments = {"p": parameters, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         start, kind = self.matching_start(warm), WARM
@@ -109,6 +112,27 @@ class Transcription:
                 arguments |= {"lam_x0": duals[0], "lam_g0": duals[1]}
                 kind = INTERPOLATED
         return warm_or_cold(self._solvers, arguments, kind), mesh
+
+    def bounds(self, problem: OcpProblem) -> tuple[np.ndarray, ...]:
+        """The variable and constraint bounds of ``problem`` (``_bounds``), packed once per
+        set of ends, bounds and scaling: a sweep of a coefficient that the scaling does not
+        depend on (the glide's drag) packs them once; at most :data:`BOUNDS_KEPT` sets kept."""
+        scaling = Scaling.numeric(problem)
+        key = (
+            tuple(sorted(problem.initial.items())),
+            tuple(sorted(problem.final.items())),
+            tuple(sorted(problem.state_bounds.items())),
+            tuple(sorted(problem.control_bounds.items())),
+            tuple(problem.duration_bounds),
+            problem.free_initial,
+            *(np.asarray(value, dtype=float).tobytes() for value in vars(scaling).values()),
+        )
+        kept = self.__dict__.setdefault("_kept_bounds", {})
+        if key not in kept:
+            if len(kept) >= BOUNDS_KEPT:
+                kept.clear()
+            kept[key] = self._bounds(problem)
+        return kept[key]
 
     def interpolated_duals(
         self, source: Solution | None, mesh: np.ndarray

@@ -8,6 +8,7 @@ within bounds, or fixed: the glide's graph form flies the fixed span ``x1 - x0``
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -242,6 +243,20 @@ class OcpProblem:
                 f"path constraint {constraint.name}", constraint.expression
             )
         object.__setattr__(self, "path_constraints", tuple(constraints))
+
+    def with_parameters(self, values: Mapping[str, float]) -> OcpProblem:
+        """This problem with the parameters ``values`` changed (the others kept): a sweep's
+        next step. Only the new values are checked; the rest was checked with this problem.
+
+        Raises
+        ------
+        ValueError
+            If a name is not a parameter of the model or a value is not a finite number.
+        """
+        checked = _checked_values("parameters", values, self.model.parameters.names)
+        changed = copy.copy(self)
+        object.__setattr__(changed, "parameters", {**self.parameters, **checked})
+        return changed
 
     @property
     def parameter_vector(self) -> np.ndarray:
