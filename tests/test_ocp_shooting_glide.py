@@ -126,7 +126,7 @@ def test_a_refined_mesh_follows_the_error_and_needs_fewer_intervals():
     options = {"intervals": INTERVALS, "substeps": STEPS, "accuracy": 1e-9, "tol": 1e-10}
     options |= CONTINUOUS
     refined = bo.solve(ocp, "multiple_shooting", mesh="refined", **options)
-    uniform = bo.solve(ocp, "multiple_shooting", **options)
+    uniform = bo.solve(ocp, "multiple_shooting", mesh="uniform", **options)
     assert refined.success and uniform.success, (refined.message, uniform.message)
     widths = refined.warm_start.mesh
     assert widths.max() - widths.min() > 0.1 / widths.size

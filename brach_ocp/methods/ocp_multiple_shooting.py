@@ -23,10 +23,12 @@ points, the continuous piecewise-linear control of the glide's own multiple shoo
 the nodes.
 
 The interval widths are NLP parameters (``mesh``, summing to one), as in
-:mod:`~brach_ocp.methods.ocp_collocation`: with ``mesh="refined"`` each finer level places its
-intervals where the coarser level's per-interval re-simulation misses most
-(:func:`~brach_ocp.methods.ladder.level_mesh`, docs/aircraft.md §1); by default every level
-is uniform.
+:mod:`~brach_ocp.methods.ocp_collocation`: by default (``mesh="refined"``) each finer level
+places its intervals where the coarser level's per-interval re-simulation misses most
+(:func:`~brach_ocp.methods.ladder.level_mesh`, docs/aircraft.md §1), as the collocation and
+the glide's own multiple shooting do; ``mesh="uniform"`` keeps every level uniform. The climb
+(lifted, 3 control points, 40 intervals to accuracy 1e-6, started from collocation) is
+accepted on 160 refined intervals in 10 s where the uniform ladder needs 320 in 20 s.
 
 The costates come from the continuity multipliers exactly as in
 :mod:`~brach_ocp.methods.ocp_collocation`: ``λ_z = -(t_ref / scale_z) λ_cont``. With RK4,
@@ -106,9 +108,9 @@ class OcpMultipleShootingOptions(BudgetOptions):
         discontinuous at the nodes; or at Chebyshev–Lobatto points whose ends are the nodes,
         shared with the neighbours (``control_points >= 2``; 2: continuous piecewise linear,
         the glide's own multiple shooting's ``control="linear"``).
-    mesh : {"uniform", "refined"}
-        Every level uniform, or each finer one refined where the coarser level's
-        per-interval re-simulation misses most (module docstring).
+    mesh : {"refined", "uniform"}
+        Each finer level refined where the coarser level's per-interval re-simulation misses
+        most, or every level uniform (module docstring).
     integrator : {"rk", "cvodes"}
         RK4 in ``substeps`` steps, or SUNDIALS CVODES (BDF, adaptive; not ``lifted``), whose
         NLP derivatives are CasADi's through its sensitivities.
@@ -130,7 +132,7 @@ class OcpMultipleShootingOptions(BudgetOptions):
     max_intervals: int = bounded(1280, 1, 20000)
     verify_tol: float = bounded(1e-6, 0.0, 1.0)
     control: Literal["points", "continuous"] = "points"
-    mesh: Literal["uniform", "refined"] = "uniform"
+    mesh: Literal["uniform", "refined"] = "refined"
     integrator: Literal["rk", "cvodes"] = "rk"
     abstol: float = bounded(1e-12, 1e-16, 1e-2)
     reltol: float = bounded(1e-12, 1e-16, 1e-2)
