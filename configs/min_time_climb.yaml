@@ -12,8 +12,8 @@ problem:
 methods:
   collocation: {intervals: 40, accuracy: 1.0e-6}
   # started from the collocation solution; lifted: the RK4 stages keep h >= 0 (docs/aircraft.md);
-  # its 40 -> 320 ladder takes 7.6 s of a 2-core machine at load 3 and may exceed 50 s (the
-  # default time_limit) on a heavily loaded one, hence the larger budget
+  # its 40 -> 160 ladder (refined where the error is) takes 10 s of a 2-core machine at load 4
+  # and may exceed 50 s (the default time_limit) on a heavily loaded one, hence the larger budget
   multiple_shooting:
     {intervals: 40, control_points: 3, lifted: true, accuracy: 1.0e-6, time_limit: 300}
 output: results/min_time_climb
