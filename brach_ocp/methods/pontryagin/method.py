@@ -3,13 +3,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from brach_ocp.methods.ocp_collocation import OcpCollocationMethod
 from brach_ocp.methods.options import bounded
+from brach_ocp.methods.pontryagin.continuation import continued, with_parameter
 from brach_ocp.methods.pontryagin.shooting import active_constraints, solve_pontryagin
 from brach_ocp.model.ocp_problem import OcpProblem
-from brach_ocp.solution import Solution, Status, failure
+from brach_ocp.solution import Attempt, Solution, Status, failure
 
 
 @dataclass(frozen=True)
@@ -20,7 +22,10 @@ class OcpIndirectOptions:
     Attributes
     ----------
     segments : int
-        Multiple-shooting segments of the boundary-value problem.
+        Multiple-shooting segments of the first try of the boundary-value problem.
+    max_segments : int
+        Largest segment count: a try that does not converge (``NOT_CONVERGED``) is repeated
+        on twice its segments, from the same start, up to this count (:func:`refined`).
     tol : float
         Newton tolerance on the scaled residuals.
     max_iter : int
@@ -29,17 +34,28 @@ class OcpIndirectOptions:
         Largest relative final-time error estimate of an accepted solution
         (:func:`~brach_ocp.methods.pontryagin.shooting.final_time_estimate`,
         ``stats["error_estimate"]``); above it the answer is ``NOT_CONVERGED``.
+    continuation : str
+        A parameter of the model to continue in (empty: none): the start is solved at
+        ``continuation_from`` and moved to the problem's value
+        (:func:`~brach_ocp.methods.pontryagin.continuation.continued`).
+    continuation_from : float
+        The parameter's value where the start is solved (the glide's ``c = 0``: the cycloid).
     """
 
     segments: int = bounded(16, 1, 2000)
+    max_segments: int = bounded(128, 1, 2000)
     tol: float = bounded(1e-10, 1e-14, 1e-2)
     max_iter: int = bounded(50, 1, 10000)
     accuracy: float = bounded(1e-8, 1e-14, 1.0)
+    continuation: str = ""
+    continuation_from: float = 0.0
 
 
 class OcpIndirectMethod:
     """``"indirect"``: the Pontryagin boundary-value problem (docs/model.md §5), started from
-    the costates of ``initial_guess`` or, without one, of a collocation solve."""
+    the costates of ``initial_guess`` or, without one, of a collocation solve; with the
+    ``continuation`` option, of the problem at ``continuation_from`` and then continued to the
+    problem (:mod:`brach_ocp.methods.pontryagin.continuation`)."""
 
     name = "indirect"
     Options = OcpIndirectOptions
@@ -52,7 +68,32 @@ class OcpIndirectMethod:
         initial states is ``UNSUPPORTED`` (the shooting starts from fixed ones), and so is one
         whose direct start holds a state or control bound or a path constraint active
         (:func:`~brach_ocp.methods.pontryagin.shooting.active_constraints`: the conditions
-        leave them out, docs/model.md §5), its message naming them."""
+        leave them out, docs/model.md §5), its message naming them.
+
+        Raises
+        ------
+        ValueError
+            If ``continuation`` names no parameter of the model.
+        """
+        name = options.continuation
+        first = problem
+        if name:
+            first = with_parameter(problem, name, options.continuation_from)
+        solution = self._solve_from_start(first, options, guess)
+        if name and solution.success:
+            solution = continued(problem, name, solution, _shooter(options))
+        elif name:
+            solution.message = (
+                f"continuation in {name}: no extremal at {name} = "
+                f"{options.continuation_from:g} to start from ({solution.message})"
+            )
+        solution.method = self.name
+        return solution
+
+    def _solve_from_start(
+        self, problem: OcpProblem, options: OcpIndirectOptions, guess: Solution | None
+    ) -> Solution:
+        """The start's costates, its checks, then :func:`refined` shooting."""
         if problem.free_initial:
             free = ", ".join(problem.free_initial)
             message = (
@@ -76,8 +117,74 @@ class OcpIndirectMethod:
                 "are not built (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
-        solution = solve_pontryagin(
-            problem, guess, options.segments, options.tol, options.max_iter, options.accuracy
+        return refined(problem, guess, options)
+
+
+def _shooter(options: OcpIndirectOptions):
+    """One shooting solve ``(problem, start, segments) -> Solution`` at ``options``."""
+
+    def shoot(problem: OcpProblem, start, segments: int) -> Solution:
+        return solve_pontryagin(
+            problem, start, segments, options.tol, options.max_iter, options.accuracy
         )
-        solution.method = self.name
-        return solution
+
+    return shoot
+
+
+def segment_ladder(first: int, largest: int) -> list[int]:
+    """``first`` segments, then twice as many each time, up to ``largest``."""
+    counts = [first]
+    while 2 * counts[-1] <= largest:
+        counts.append(2 * counts[-1])
+    return counts
+
+
+def refined(problem: OcpProblem, start: Solution, options: OcpIndirectOptions) -> Solution:
+    """Shoot on :func:`segment_ladder` segments until a try is not ``NOT_CONVERGED``.
+
+    Shorter segments keep each integration of the extremal away from the growth that
+    defeats Newton on a long, sensitive flight (the glide's strong linear drag,
+    docs/model.md §5), as the glide's own indirect method refines to 64 segments. Every try
+    starts from ``start``; each is recorded in ``attempts``. A solve that still fails names
+    every try's cause, once each, in its message.
+    """
+    tries = []
+    for segments in segment_ladder(options.segments, max(options.segments, options.max_segments)):
+        solution = solve_pontryagin(
+            problem, start, segments, options.tol, options.max_iter, options.accuracy
+        )
+        tries.append(solution)
+        if solution.status is not Status.NOT_CONVERGED:
+            break
+    solution.attempts = tuple(_attempt(t) for t in tries)
+    solution.stats["wall_time"] = sum(t.stats["wall_time"] for t in tries)
+    if len(tries) > 1 and solution.status is Status.NOT_CONVERGED:
+        solution.message = _failed_tries(tries)
+    return solution
+
+
+def _attempt(solution: Solution) -> Attempt:
+    """The record of one shooting try."""
+    return Attempt(
+        status=solution.status,
+        final_time=solution.final_time,
+        iterations=int(solution.stats.get("iterations", 0)),
+        message=solution.message,
+        variant="single" if solution.stats["segments"] == 1 else "multiple",
+        start="solution",
+        segments=int(solution.stats["segments"]),
+        error_estimate=float(solution.stats.get("error_estimate", math.nan)),
+    )
+
+
+def _failed_tries(tries: list[Solution]) -> str:
+    """``did not converge on 16, 32 and 64 segments: <cause> (16, 32); <cause> (64)``: each
+    distinct cause once, with the segment counts it stopped."""
+    causes: dict[str, list[str]] = {}
+    for t in tries:
+        cause = t.message.split(": ", 1)[-1]
+        causes.setdefault(cause, []).append(str(t.stats["segments"]))
+    counts = [str(t.stats["segments"]) for t in tries]
+    listed = f"{', '.join(counts[:-1])} and {counts[-1]}"
+    said = "; ".join(f"{cause} ({', '.join(where)})" for cause, where in causes.items())
+    return f"shooting did not converge on {listed} segments: {said}"

@@ -70,7 +70,7 @@ class Newton:
 
 def solve_pontryagin(
     problem: OcpProblem,
-    start: Solution | Mapping,
+    start: Solution | Mapping | np.ndarray,
     segments: int = 1,
     tol: float = 1e-10,
     max_iter: int = 50,
@@ -84,12 +84,13 @@ def solve_pontryagin(
         Minimum of ``∫ L ds`` with a free final ``s`` (``H(s_f) = 0``) or a fixed one (the
         span is data); every initial state fixed, final states fixed or free. Bounds and path
         constraints are assumed inactive (and checked).
-    start : Solution or mapping
+    start : Solution, mapping or numpy.ndarray
         A solution whose ``samples`` carry ``"t"``, states, controls and ``"lambda_<state>"``,
         a glide-family solution with ``lam`` (converted by
         :func:`~brach_ocp.methods.pontryagin.starts.costates_from_glide_solution`), such
         columns as a mapping, or a guess ``{"duration", "lambda_<state>"..., <control>...}``
-        at ``s = 0``.
+        at ``s = 0``, or the scaled unknowns of a solve on the same model and segments
+        (its ``extras["w"]``).
     segments : int
         Shooting segments of equal length in ``s`` (1: single shooting).
     tol : float
@@ -154,10 +155,23 @@ def _newton(system: PontryaginSystem, w0: np.ndarray, data: np.ndarray) -> Newto
         return Newton(w0, 0, False, f"Newton: {casadi_message(error)}")
     stats = rootfinder.stats()
     iterations = int(stats.get("iter_count", 0))
-    verdict = stats.get("return_status") or ("success" if stats.get("success") else "stopped")
-    message = f"Newton: {verdict} after {iterations} iterations"
     success = bool(stats.get("success")) and bool(np.all(np.isfinite(w)))
-    return Newton(w, iterations, success, message)
+    if success:
+        return Newton(w, iterations, True, f"Newton: success after {iterations} iterations")
+    verdict = stats.get("return_status") or "stopped"
+    where = _stopped_residual(system, w, data)
+    message = f"Newton: {verdict} after {iterations} iterations {where}"
+    return Newton(w, iterations, False, message)
+
+
+def _stopped_residual(system: PontryaginSystem, w: np.ndarray, data: np.ndarray) -> str:
+    """Where a failed Newton stopped: the max norm of its scaled residuals against its
+    tolerance (CasADi's Newton also stops on a step too short to lower them)."""
+    try:
+        norm = float(np.max(np.abs(np.array(system.residual(w, data)))))
+    except RuntimeError as error:
+        return f"where {casadi_message(error)}"
+    return f"at residual {norm:.3g} (tolerance {system.settings.tol:.0e})"
 
 
 def _failure(problem: OcpProblem, message: str, segments: int, iterations: int = 0) -> Solution:

@@ -11,6 +11,9 @@ A start is turned into the scaled unknowns of a
 * a **guess** ``{"duration": T, "lambda_<state>": λ(0) for every state, <control>: u(0)}`` is
   propagated through the segments to give the node values (without ``"duration"`` for a
   fixed span).
+* **unknowns** (an array): the scaled unknowns of a solve on the same system (its
+  ``extras["w"]``), or their extrapolation along a continuation
+  (:mod:`brach_ocp.methods.pontryagin.continuation`), used as they are.
 
 A fixed span is the problem's own (``OcpProblem.duration_bounds``), whatever the start says.
 """
@@ -109,14 +112,19 @@ def start_samples(start: Solution | Mapping) -> Mapping | None:
     return start if "t" in start else None
 
 
-def start_vector(system: PontryaginSystem, problem: OcpProblem, start: Solution | Mapping):
+def start_vector(
+    system: PontryaginSystem, problem: OcpProblem, start: Solution | Mapping | np.ndarray
+):
     """The scaled unknowns of ``system`` from ``start`` (see the module docstring).
 
     Raises
     ------
     ValueError
-        If a column or guess entry the model needs is missing or not finite.
+        If a column or guess entry the model needs is missing or not finite, or an array of
+        unknowns has the wrong size or non-finite values.
     """
+    if isinstance(start, np.ndarray):
+        return _unknowns(system, start)
     samples = start_samples(start)
     if samples is None:
         return _propagated(system, problem, start)
@@ -128,6 +136,16 @@ def start_vector(system: PontryaginSystem, problem: OcpProblem, start: Solution 
     values = np.vstack([np.interp(nodes, t, _column(samples, name)) for name in names])
     scaled = _scaled(system, problem, values, duration)
     return _pack(system, scaled["w"][:, 0], scaled["duration"], scaled["w"][:, 1:])
+
+
+def _unknowns(system: PontryaginSystem, w: np.ndarray) -> np.ndarray:
+    """``w`` as the unknowns of ``system``, checked."""
+    w = np.asarray(w, dtype=float).ravel()
+    if w.size != system.unknowns.size or not np.all(np.isfinite(w)):
+        raise ValueError(
+            f"start: expected {system.unknowns.size} finite unknowns, got {w.size} values"
+        )
+    return w
 
 
 def _pack(system: PontryaginSystem, first: np.ndarray, duration: float, nodes: np.ndarray):

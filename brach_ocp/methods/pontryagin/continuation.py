@@ -1,0 +1,108 @@
+"""Continuation in one parameter of the problem: a start for the generic indirect method.
+
+Shooting converges only from near an extremal. Where no start is near, one parameter of the
+problem (any of its model's, named by the ``continuation`` option) is moved from a value where
+a start is known (``continuation_from``: the glide's drag coefficient ``c = 0``, whose
+extremal is the frictionless cycloid, docs/model.md §6) to the problem's own value, each
+extremal the start of the next, as the glide's own indirect method moves its drag from the
+cycloid (:mod:`brach_ocp.methods.indirect.continuation`). Every step solves Pontryagin's
+conditions of docs/model.md §5 on one system: the parameters are data of the built system
+(:mod:`brach_ocp.methods.pontryagin.system`), so its scaled unknowns extrapolate linearly from
+one step to the next.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from brach_ocp.model.ocp_problem import OcpProblem
+from brach_ocp.solution import Solution, Status, failure
+
+#: The continuation gives up when its step falls below this fraction of the whole path.
+MIN_STEP = 1e-4
+#: Largest number of shooting solves along one continuation (successes and failures).
+MAX_CALLS = 60
+
+#: One shooting solve: ``(problem, start, segments) -> Solution``.
+Shoot = Callable[[OcpProblem, "Solution | np.ndarray", int], Solution]
+
+
+@dataclass
+class Path:
+    """The accepted values of the parameter and their extremals' scaled unknowns."""
+
+    values: list[float] = field(default_factory=list)
+    unknowns: list[np.ndarray] = field(default_factory=list)
+    calls: int = 0
+
+    def accept(self, value: float, solution: Solution) -> None:
+        """Record an extremal at ``value``."""
+        self.values.append(value)
+        self.unknowns.append(np.asarray(solution.extras["w"], dtype=float))
+
+    def predicted(self, value: float) -> np.ndarray:
+        """The unknowns at ``value``: the line through the last two extremals, or the last."""
+        if len(self.values) < 2:
+            return self.unknowns[-1]
+        (a, b), (w_a, w_b) = self.values[-2:], self.unknowns[-2:]
+        return w_b + (value - b) / (b - a) * (w_b - w_a)
+
+
+def with_parameter(problem: OcpProblem, name: str, value: float) -> OcpProblem:
+    """``problem`` with its parameter ``name`` set to ``value``.
+
+    Raises
+    ------
+    ValueError
+        If the model has no parameter ``name``.
+    """
+    if name not in problem.parameters:
+        raise ValueError(
+            f"option 'continuation' of method 'indirect': expected one of the model's "
+            f"parameters {sorted(problem.parameters)}, got {name!r}"
+        )
+    return dataclasses.replace(problem, parameters={**problem.parameters, name: value})
+
+
+def continued(problem: OcpProblem, name: str, first: Solution, shoot: Shoot) -> Solution:
+    """Move the parameter ``name`` from the value of the extremal ``first`` to ``problem``'s.
+
+    Each step starts from the extrapolation of the last two extremals (:class:`Path`) on
+    ``first``'s segments; its length doubles after a solved step and halves after a failed
+    one. The answer is the extremal at the problem's value, with
+    ``stats["continuation"] = {"parameter", "from", "accepted", "calls"}``; a continuation
+    that stops (a step below :data:`MIN_STEP` of the path, or :data:`MAX_CALLS` solves, or a
+    step that solves but does not verify) is ``NOT_CONVERGED`` (or that step's status), its
+    message naming where it stopped and the last step's cause.
+    """
+    easy, target = float(first.problem.parameters[name]), float(problem.parameters[name])
+    path, segments = Path(), int(first.stats["segments"])
+    path.accept(easy, first)
+    step, last = target - easy, first
+    while path.values[-1] != target and path.calls < MAX_CALLS:
+        done = path.values[-1]
+        trial = target if abs(target - done) <= abs(step) else done + step
+        last = shoot(with_parameter(problem, name, trial), path.predicted(trial), segments)
+        path.calls += 1
+        if last.status is Status.SOLVED:
+            path.accept(trial, last)
+            step *= 2
+        elif last.status is Status.NOT_CONVERGED and abs(step) > MIN_STEP * abs(target - easy):
+            step /= 2
+        else:
+            break
+    record = {"parameter": name, "from": easy, "accepted": path.values[1:], "calls": path.calls}
+    if path.values[-1] == target:
+        last.problem = problem
+        last.stats["continuation"] = record
+        return last
+    message = (
+        f"continuation in {name} from {easy:g} stopped at {name} = {path.values[-1]:g} of "
+        f"{target:g} after {path.calls} solves: {last.message}"
+    )
+    status = Status.NOT_CONVERGED if last.status is Status.SOLVED else last.status
+    return failure(problem, last.method, status, message, segments=segments, continuation=record)
