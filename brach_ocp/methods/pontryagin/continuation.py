@@ -33,23 +33,36 @@ Shoot = Callable[[OcpProblem, "Solution | np.ndarray", int], Solution]
 
 @dataclass
 class Path:
-    """The accepted values of the parameter and their extremals' scaled unknowns."""
+    """The accepted values of the parameter and their extremals."""
 
     values: list[float] = field(default_factory=list)
-    unknowns: list[np.ndarray] = field(default_factory=list)
+    solutions: list[Solution] = field(default_factory=list)
     calls: int = 0
 
     def accept(self, value: float, solution: Solution) -> None:
         """Record an extremal at ``value``."""
         self.values.append(value)
-        self.unknowns.append(np.asarray(solution.extras["w"], dtype=float))
+        self.solutions.append(solution)
 
-    def predicted(self, value: float) -> np.ndarray:
-        """The unknowns at ``value``: the line through the last two extremals, or the last."""
-        if len(self.values) < 2:
-            return self.unknowns[-1]
-        (a, b), (w_a, w_b) = self.values[-2:], self.unknowns[-2:]
+    def predicted(self, value: float, segments: int) -> Solution | np.ndarray:
+        """A start at ``value`` on ``segments``: the line through the scaled unknowns of the
+        last two extremals where both are on ``segments``, else the last extremal itself."""
+        last = self.solutions[-1]
+        if len(self.values) < 2 or any(
+            s.stats["segments"] != segments for s in self.solutions[-2:]
+        ):
+            return last
+        (a, b) = self.values[-2:]
+        w_a, w_b = (np.asarray(s.extras["w"], dtype=float) for s in self.solutions[-2:])
         return w_b + (value - b) / (b - a) * (w_b - w_a)
+
+
+def _stalled(solution: Solution) -> bool:
+    """True if Newton met its tolerance but the verified residual did not: the integration's
+    own noise on segments too long for the sensitivity of the flight, which a shorter step in
+    the parameter cannot lower (the glide's continuation stalls alike,
+    :mod:`brach_ocp.methods.indirect.continuation`)."""
+    return "residual_norm" in solution.extras
 
 
 def with_parameter(problem: OcpProblem, name: str, value: float) -> OcpProblem:
@@ -68,12 +81,16 @@ def with_parameter(problem: OcpProblem, name: str, value: float) -> OcpProblem:
     return dataclasses.replace(problem, parameters={**problem.parameters, name: value})
 
 
-def continued(problem: OcpProblem, name: str, first: Solution, shoot: Shoot) -> Solution:
+def continued(
+    problem: OcpProblem, name: str, first: Solution, shoot: Shoot, max_segments: int
+) -> Solution:
     """Move the parameter ``name`` from the value of the extremal ``first`` to ``problem``'s.
 
-    Each step starts from the extrapolation of the last two extremals (:class:`Path`) on
-    ``first``'s segments; its length doubles after a solved step and halves after a failed
-    one. The answer is the extremal at the problem's value, with
+    Each step starts from the extrapolation of the last two extremals (:class:`Path`),
+    first on ``first``'s segments; its length doubles after a solved step and halves after a
+    failed one, but a step that stalls on integration noise (:func:`_stalled`) is repeated on
+    twice the segments, up to ``max_segments``. The answer is the extremal at the problem's
+    value, with
     ``stats["continuation"] = {"parameter", "from", "accepted", "calls"}``; a continuation
     that stops (a step below :data:`MIN_STEP` of the path, or :data:`MAX_CALLS` solves, or a
     step that solves but does not verify) is ``NOT_CONVERGED`` (or that step's status), its
@@ -86,12 +103,17 @@ def continued(problem: OcpProblem, name: str, first: Solution, shoot: Shoot) -> 
     while path.values[-1] != target and path.calls < MAX_CALLS:
         done = path.values[-1]
         trial = target if abs(target - done) <= abs(step) else done + step
-        last = shoot(with_parameter(problem, name, trial), path.predicted(trial), segments)
+        start = path.predicted(trial, segments)
+        last = shoot(with_parameter(problem, name, trial), start, segments)
         path.calls += 1
         if last.status is Status.SOLVED:
             path.accept(trial, last)
             step *= 2
-        elif last.status is Status.NOT_CONVERGED and abs(step) > MIN_STEP * abs(target - easy):
+        elif last.status is not Status.NOT_CONVERGED:
+            break
+        elif _stalled(last) and 2 * segments <= max_segments:
+            segments *= 2
+        elif abs(step) > MIN_STEP * abs(target - easy):
             step /= 2
         else:
             break

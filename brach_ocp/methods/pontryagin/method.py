@@ -81,7 +81,7 @@ class OcpIndirectMethod:
             first = with_parameter(problem, name, options.continuation_from)
         solution = self._solve_from_start(first, options, guess)
         if name and solution.success:
-            solution = continued(problem, name, solution, _shooter(options))
+            solution = continued(problem, name, solution, _shooter(options), options.max_segments)
         elif name:
             solution.message = (
                 f"continuation in {name}: no extremal at {name} = "

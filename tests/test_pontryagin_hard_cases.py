@@ -1,0 +1,163 @@
+"""The glide's hard cases of its own indirect method (tests/test_indirect.py) through the
+generic one (``brach_ocp.methods.pontryagin``) on the glide's forms (``form_ocp_problem``,
+docs/model.md §3, §5): strong drag, the near-limit constant drag, a user's drag law, a start
+from rest; the finer segments a long flight needs, continuation in a model parameter from the
+frictionless cycloid, and the failures that name their cause.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import cache
+
+import pytest
+from references import NEAR_LIMIT_C, NEAR_LIMIT_TIME, paper_problem, relative
+
+import brach_ocp as bo
+from brach_ocp.model.glide_ocp import form_ocp_problem
+from brach_ocp.solution import Status
+
+#: Generic against the glide's indirect final time, relative: the bar of
+#: tests/test_pontryagin_glide.py between two shootings at CVODES 1e-12 (measured on the cases
+#: below at most 1.1e-11, user law and strong drag, both forms).
+GLIDE_TIME_RTOL = 1e-9
+#: Generic shooting against collocation, relative (references.DIRECT_INDIRECT_TIME's bar;
+#: measured 1.8e-11 at linear c = 0.3, time form).
+DIRECT_TIME_RTOL = 1e-9
+#: NEAR_LIMIT_TIME's own uncertainty, relative (references.py: collocation's estimate 7.8e-12).
+NEAR_LIMIT_RTOL = 1e-11
+#: The glide's indirect default accuracy, which the generic method does not reach near the
+#: constant-drag limit (its estimate is 5.9e-9 to 7.4e-9 on 16 to 64 segments at CVODES 1e-12).
+GLIDE_ACCURACY = 1e-9
+#: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
+STRONG = ("quadratic", 2e-3)
+#: Linear drag whose graph-form shooting from collocation fails on 16 and 32 segments.
+LONG = ("linear", 0.2)
+#: Linear drag beyond the glide's indirect method (tests/test_indirect.py): a 250 s flight.
+BEYOND = ("linear", 0.3)
+
+
+def user_law(v):
+    """A user drag law (linear plus quadratic), written with CasADi-compatible operations."""
+    return 1e-3 * v + 2e-5 * v**2
+
+
+@cache
+def glide(case: tuple) -> bo.Solution:
+    """The glide's own indirect solution of the paper case (computed once per module)."""
+    solution = bo.solve(paper_problem(*case), "indirect")
+    assert solution.success, solution.message
+    return solution
+
+
+def generic(case: tuple, form: str, **options) -> bo.Solution:
+    """The generic indirect solution of the paper case posed in ``form``."""
+    return bo.solve(form_ocp_problem(paper_problem(*case), form), "indirect", **options)
+
+
+def assert_glide_time(solution: bo.Solution, case: tuple) -> None:
+    """Solved, within the sum of both estimates and :data:`GLIDE_TIME_RTOL` of the glide's."""
+    assert solution.status is Status.SOLVED, solution.message
+    reference = glide(case)
+    gap = relative(solution.final_time, reference.final_time)
+    assert gap <= solution.stats["error_estimate"] + reference.stats["error_estimate"]
+    assert gap <= GLIDE_TIME_RTOL
+
+
+@pytest.mark.parametrize("form", ["graph", "time"])
+@pytest.mark.parametrize("case", [STRONG, (user_law, 0.0)], ids=["strong", "user_law"])
+def test_strong_drag_and_a_users_law_from_collocation(case, form):
+    assert_glide_time(generic(case, form), case)
+
+
+def test_a_long_flight_needs_finer_segments():
+    solution = generic(LONG, "graph")
+    assert_glide_time(solution, LONG)
+    assert [a.segments for a in solution.attempts] == [16, 32, 64]
+    assert [a.status for a in solution.attempts[:2]] == [Status.NOT_CONVERGED] * 2
+    assert generic(LONG, "graph", max_segments=32).status is Status.NOT_CONVERGED
+
+
+def test_the_time_form_solves_beyond_the_glides_indirect_reach():
+    solution = generic(BEYOND, "time")
+    assert solution.status is Status.SOLVED, solution.message
+    assert solution.stats["segments"] == 128
+    direct = bo.solve(paper_problem(*BEYOND), "collocation")
+    assert direct.success, direct.message
+    gap = relative(solution.final_time, direct.final_time)
+    assert gap <= DIRECT_TIME_RTOL
+    assert gap <= solution.stats["error_estimate"] + direct.stats["error_estimate"]
+
+
+def test_a_failure_names_each_cause_once_with_its_segments():
+    solution = generic(BEYOND, "time", max_segments=32)
+    assert solution.status is Status.NOT_CONVERGED
+    assert solution.message.count("CVODES") == 1
+    assert re.fullmatch(
+        r"shooting did not converge on 16 and 32 segments: Newton: integration failed "
+        r"\(CVODES CV_TOO_MUCH_WORK: [^)]*\) \(16, 32\)",
+        solution.message,
+    )
+    assert [a.segments for a in solution.attempts] == [16, 32]
+
+
+def test_a_stopped_newton_reports_its_residual():
+    solution = generic(BEYOND, "time", segments=64, max_segments=64)
+    assert solution.status is Status.NOT_CONVERGED
+    found = re.search(
+        r"Newton: stopped after \d+ iterations at residual (\S+) \(tolerance 1e-10\)",
+        solution.message,
+    )
+    assert found, solution.message
+    assert float(found.group(1)) > 1e-10
+
+
+def test_continuation_from_the_cycloid():
+    """From ``c = 0`` (the frictionless extremal, docs/model.md §6) to sixteen times the
+    paper's strongest quadratic drag, on the problem's own system."""
+    solution = generic(STRONG, "graph", continuation="c")
+    assert_glide_time(solution, STRONG)
+    record = solution.stats["continuation"]
+    assert record["parameter"] == "c" and record["from"] == 0.0
+    assert record["accepted"][-1] == STRONG[1] and len(record["accepted"]) > 1
+
+
+def test_continuation_needs_a_parameter_of_the_model():
+    with pytest.raises(ValueError, match=r"option 'continuation'.*parameters \[.*'c'.*got 'k'"):
+        generic(STRONG, "graph", continuation="k")
+
+
+def test_continuation_without_a_start_says_so():
+    solution = generic(BEYOND, "graph", continuation="c", continuation_from=BEYOND[1])
+    assert solution.status is Status.NOT_CONVERGED
+    assert re.match(
+        r"continuation in c: no extremal at c = 0.3 to start from \(no direct start: ",
+        solution.message,
+    )
+
+
+@pytest.mark.parametrize("form", ["graph", "time"])
+def test_near_the_constant_drag_limit_within_the_estimate(form):
+    problem = form_ocp_problem(paper_problem("constant", NEAR_LIMIT_C), form)
+    solution = bo.solve(problem, "indirect")
+    assert solution.status is Status.SOLVED, solution.message
+    error = relative(solution.final_time, NEAR_LIMIT_TIME)
+    assert error <= solution.stats["error_estimate"] + NEAR_LIMIT_RTOL
+
+
+def test_near_the_limit_the_glides_accuracy_is_refused_by_its_estimate():
+    problem = form_ocp_problem(paper_problem("constant", NEAR_LIMIT_C), "graph")
+    solution = bo.solve(problem, "indirect", accuracy=GLIDE_ACCURACY, max_segments=32)
+    assert solution.status is Status.NOT_CONVERGED
+    assert re.search(r"final-time error estimate \S+ above accuracy 1e-09", solution.message)
+    assert all(a.error_estimate > GLIDE_ACCURACY for a in solution.attempts)
+
+
+def test_a_start_from_rest_is_refused_naming_the_vertical_start():
+    # the graph form cannot pose it (a vertical tangent); the time form's direct start
+    # holds the path angle on its bound at t = 0
+    with pytest.raises(ValueError):
+        form_ocp_problem(bo.Problem.benchmark(), "graph")
+    solution = bo.solve(form_ocp_problem(bo.Problem.benchmark(), "time"), "indirect")
+    assert solution.status is Status.UNSUPPORTED
+    assert re.search(r"active theta >= -1.5708 at t = 0 s", solution.message)
