@@ -7,6 +7,7 @@ frictionless cycloid, and the failures that name their cause.
 
 from __future__ import annotations
 
+import math
 import re
 from functools import cache
 
@@ -14,6 +15,7 @@ import pytest
 from references import NEAR_LIMIT_C, NEAR_LIMIT_TIME, paper_problem, relative
 
 import brach_ocp as bo
+from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.solution import Status
 
@@ -29,6 +31,13 @@ NEAR_LIMIT_RTOL = 1e-11
 #: The glide's indirect default accuracy, which the generic method does not reach near the
 #: constant-drag limit (its estimate is 5.9e-9 to 7.4e-9 on 16 to 64 segments at CVODES 1e-12).
 GLIDE_ACCURACY = 1e-9
+#: Newton iterations of a solve started from the neighbouring coefficient's extremal (the
+#: glide's own bar, tests/test_indirect.py; measured 3 and 4, graph and time form).
+WARM_MAX_ITERATIONS = 5
+#: A paper case and its neighbour in the drag coefficient (tests/test_indirect.py).
+NEAR, NEIGHBOUR = ("quadratic", 5e-5), ("quadratic", 4.5e-5)
+#: A strong linear drag on the benchmark's start from rest (measured 1.2e-10 from collocation).
+REST_DRAG = ("linear", 0.5)
 #: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
 STRONG = ("quadratic", 2e-3)
 #: Linear drag whose graph-form shooting from collocation fails on 16 and 32 segments.
@@ -117,6 +126,7 @@ def test_continuation_from_the_cycloid():
     paper's strongest quadratic drag, on the problem's own system."""
     solution = generic(STRONG, "graph", continuation="c")
     assert_glide_time(solution, STRONG)
+    assert solution.stats["start"] == "continuation"
     record = solution.stats["continuation"]
     assert record["parameter"] == "c" and record["from"] == 0.0
     assert record["accepted"][-1] == STRONG[1] and len(record["accepted"]) > 1
@@ -153,11 +163,42 @@ def test_near_the_limit_the_glides_accuracy_is_refused_by_its_estimate():
     assert all(a.error_estimate > GLIDE_ACCURACY for a in solution.attempts)
 
 
-def test_a_start_from_rest_is_refused_naming_the_vertical_start():
-    # the graph form cannot pose it (a vertical tangent); the time form's direct start
-    # holds the path angle on its bound at t = 0
-    with pytest.raises(ValueError):
+def test_the_glides_indirect_refuses_a_start_from_rest_and_the_graph_form_cannot_pose_it():
+    assert bo.solve(bo.Problem.benchmark(), "indirect").status is Status.UNSUPPORTED
+    with pytest.raises(ValueError, match="vertical"):
         form_ocp_problem(bo.Problem.benchmark(), "graph")
-    solution = bo.solve(form_ocp_problem(bo.Problem.benchmark(), "time"), "indirect")
-    assert solution.status is Status.UNSUPPORTED
-    assert re.search(r"active theta >= -1.5708 at t = 0 s", solution.message)
+
+
+def test_a_start_from_rest_in_the_time_form_is_the_cycloid():
+    """``v0 = 0``: ``∂H/∂θ = 0`` puts ``θ(0) = -π/2`` on its bound, a touch at the start that
+    is no arc; ``v(0) = 0`` is data, not the path reaching ``v = 0``."""
+    problem = bo.Problem.benchmark()
+    solution = bo.solve(form_ocp_problem(problem, "time"), "indirect")
+    assert solution.status is Status.SOLVED, solution.message
+    error = relative(solution.final_time, solve_cycloid(problem).final_time)
+    assert error <= solution.stats["error_estimate"]
+    assert solution.samples["theta"][0] == pytest.approx(-math.pi / 2, abs=1e-12)
+
+
+def test_a_start_from_rest_with_drag_against_collocation():
+    problem = bo.Problem.benchmark().with_(drag=REST_DRAG[0], c=REST_DRAG[1])
+    solution = bo.solve(form_ocp_problem(problem, "time"), "indirect")
+    assert solution.status is Status.SOLVED, solution.message
+    direct = bo.solve(problem, "collocation")
+    gap = relative(solution.final_time, direct.final_time)
+    assert gap <= DIRECT_TIME_RTOL
+    assert gap <= solution.stats["error_estimate"] + direct.stats["error_estimate"]
+
+
+@pytest.mark.parametrize("form", ["graph", "time"])
+def test_starts_from_a_glide_neighbour_and_a_glide_collocation(form):
+    """A glide-family solution's ``λ`` as the costates of either form (docs/model.md §5)."""
+    warm = generic(NEAR, form, initial_guess=glide(NEIGHBOUR))
+    assert_glide_time(warm, NEAR)
+    assert warm.stats["start"] == "solution"
+    assert warm.stats["iterations"] <= WARM_MAX_ITERATIONS
+    direct = bo.solve(paper_problem(*NEAR), "collocation")
+    from_direct = generic(NEAR, form, initial_guess=direct)
+    assert_glide_time(from_direct, NEAR)
+    assert from_direct.stats["start"] == "solution"
+    assert generic(NEAR, form).stats["start"] == "direct"

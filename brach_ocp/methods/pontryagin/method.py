@@ -4,12 +4,13 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from brach_ocp.methods.ocp_collocation import OcpCollocationMethod
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.pontryagin.continuation import continued, with_parameter
 from brach_ocp.methods.pontryagin.shooting import active_constraints, solve_pontryagin
+from brach_ocp.methods.pontryagin.starts import costates_from_glide_solution, model_columns
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Attempt, Solution, Status, failure
 
@@ -82,6 +83,7 @@ class OcpIndirectMethod:
         solution = self._solve_from_start(first, options, guess)
         if name and solution.success:
             solution = continued(problem, name, solution, _shooter(options), options.max_segments)
+            solution.stats["start"] = "continuation"
         elif name:
             solution.message = (
                 f"continuation in {name}: no extremal at {name} = "
@@ -101,13 +103,9 @@ class OcpIndirectMethod:
                 f"{free} (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
-        if guess is None or not any(k.startswith("lambda_") for k in guess.samples):
-            direct = OcpCollocationMethod()
-            guess = direct.solve(problem, direct.Options(), None)
-            if not guess.success:
-                return failure(
-                    problem, self.name, guess.status, f"no direct start: {guess.message}"
-                )
+        guess, origin = _start(problem, guess)
+        if not (guess.success if origin == "direct" else guess.samples):
+            return failure(problem, self.name, guess.status, f"no {origin} start: {guess.message}")
         active = active_constraints(problem, guess)
         if active:
             message = (
@@ -117,7 +115,28 @@ class OcpIndirectMethod:
                 "are not built (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
-        return refined(problem, guess, options)
+        solution = refined(problem, guess, options)
+        solution.stats["start"] = origin
+        return solution
+
+
+def _start(problem: OcpProblem, guess: Solution | None) -> tuple[Solution, str]:
+    """The start with costate columns and where it came from: ``guess`` itself if it carries
+    them (``"solution"``); a glide-family solution with ``λ`` converted to the columns of the
+    problem's model (``"solution"``,
+    :func:`~brach_ocp.methods.pontryagin.starts.costates_from_glide_solution`,
+    :func:`~brach_ocp.methods.pontryagin.starts.model_columns`); else a collocation solve
+    (``"direct"``)."""
+    if guess is not None and any(k.startswith("lambda_") for k in guess.samples):
+        return guess, "solution"
+    if guess is not None and guess.lam is not None:
+        try:
+            columns = model_columns(costates_from_glide_solution(guess), problem.model)
+        except ValueError as error:
+            return failure(problem, guess.method, Status.NOT_CONVERGED, str(error)), "solution"
+        return replace(guess, problem=problem, samples=columns), "solution"
+    direct = OcpCollocationMethod()
+    return direct.solve(problem, direct.Options(), None), "direct"
 
 
 def _shooter(options: OcpIndirectOptions):

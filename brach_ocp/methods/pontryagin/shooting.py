@@ -9,7 +9,8 @@ grid and accepts it only if it verifies:
 * ``∂H/∂u`` stays zero along the path;
 * where the model is autonomous, ``H`` is constant, and zero for a free span (docs/model.md
   §5); the costate of every cyclic state is constant (``model.first_integrals()``);
-* a state named ``v`` stays positive (docs/model.md §10);
+* a state named ``v`` stays positive (docs/model.md §10) after ``s = 0`` (a fixed initial
+  ``v = 0``, a start from rest, is data);
 * the state and control bounds, the duration bounds and the path constraints of the problem
   hold: the method assumes they are inactive, so a path that violates one does not solve it;
 * the relative error estimate of the final time (:func:`final_time_estimate`) is within the
@@ -329,7 +330,9 @@ def _checks(
     elif "H" in integrals:
         checks["H"] = float(np.max(np.abs(samples["H"])))
     if "v" in model.states:
-        checks["min_v"] = float(np.min(samples["v"]))
+        # a start from rest is data (the time form's v0 = 0), not the path reaching v = 0
+        after = slice(1, None) if "v" in problem.initial else slice(None)
+        checks["min_v"] = float(np.min(samples["v"][after]))
     return checks
 
 
@@ -339,7 +342,7 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
     found = [
         f"{name} outside [{low:g}, {high:g}]"
         for name, (low, high) in bounds.items()
-        if np.min(samples[name]) < low or np.max(samples[name]) > high
+        if np.min(samples[name]) < _slack(low, -1) or np.max(samples[name]) > _slack(high, 1)
     ]
     low, high = problem.duration_bounds
     if not (problem.fixed_span or low <= samples[INDEPENDENT][-1] <= high):
@@ -349,6 +352,17 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
         if np.min(values) < constraint.lower or np.max(values) > constraint.upper:
             found.append(f"path constraint {constraint.name}")
     return found
+
+
+#: A value beyond its bound by at most this fraction of the bound (at least of 1) is on it:
+#: rounding of a control that Newton sets on its bound where ``∂H/∂u = 0`` puts it there (the
+#: time form's ``θ(0) = -π/2`` of a start from rest, 8.9e-16 beyond it).
+BOUND_SLACK = 1e-12
+
+
+def _slack(bound: float, side: int) -> float:
+    """``bound`` moved outward (``side`` -1: below, 1: above) by :data:`BOUND_SLACK`."""
+    return bound + side * BOUND_SLACK * max(1.0, abs(bound))
 
 
 def path_rows(problem: OcpProblem, samples: Mapping) -> np.ndarray:
@@ -379,7 +393,10 @@ def active_constraints(problem: OcpProblem, solution: Solution) -> list[str]:
     Pontryagin's conditions of :func:`solve_pontryagin` leave bounds and path constraints
     out (docs/model.md §5): an extremal with an arc, or a touch point, on one needs junction
     conditions that are not built. A fixed end value on a bound (the climb's ``h(0) = 0``)
-    does not count; a sample within :data:`ACTIVE_TOL` reference scales of a bound does.
+    does not count, nor does a control on its bound at an end of the span only (no arc: there
+    ``∂H/∂u = 0`` may put it on the bound, as the time form's vertical start from rest,
+    ``θ(0) = -π/2``; the verification checks the bound); a sample within :data:`ACTIVE_TOL`
+    reference scales of a bound does.
     """
     model, samples = problem.model, solution.samples
     s = np.asarray(samples[INDEPENDENT], dtype=float)
@@ -391,8 +408,9 @@ def active_constraints(problem: OcpProblem, solution: Solution) -> list[str]:
     bounds = {**problem.state_bounds, **problem.control_bounds}
     for name, (low, high) in bounds.items():
         keep = inner.copy()
-        keep[0] &= name not in problem.initial
-        keep[-1] &= name not in problem.final
+        control = name in problem.control_bounds
+        keep[0] &= name not in problem.initial and not control
+        keep[-1] &= name not in problem.final and not control
         values = np.asarray(samples[name], dtype=float)
         for side, bound, word in ((values - low, low, ">="), (high - values, high, "<=")):
             touching = keep & (side <= ACTIVE_TOL * abs(scales[name]))

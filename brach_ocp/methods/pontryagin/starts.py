@@ -7,7 +7,8 @@ A start is turned into the scaled unknowns of a
   ``"lambda_<state>"``, as in :attr:`brach_ocp.solution.Solution.samples`) are interpolated at
   ``s = 0`` and at the inner nodes; their last ``"t"`` is the duration of a free span;
 * a **glide solution** without those columns (``x, y, v, t, slope`` and the multiplier ``lam``
-  of (20)) is converted by :func:`costates_from_glide_solution`;
+  of (20)) is converted by :func:`costates_from_glide_solution` and read by the names of the
+  problem's model (:func:`model_columns`: the graph form's ``y, v, slope`` over ``x - x0``);
 * a **guess** ``{"duration": T, "lambda_<state>": λ(0) for every state, <control>: u(0)}`` is
   propagated through the segments to give the node values (without ``"duration"`` for a
   fixed span).
@@ -71,8 +72,8 @@ def costates_from_glide_solution(solution: Solution) -> dict[str, np.ndarray]:
     Returns
     -------
     dict
-        Columns ``"t"``, ``x, y, v``, ``"theta"`` and ``"lambda_x"``, ``"lambda_y"``,
-        ``"lambda_v"``.
+        Columns ``"t"``, ``x, y, v``, ``"theta"``, ``"slope"`` and ``"lambda_x"``,
+        ``"lambda_y"``, ``"lambda_v"``.
 
     Raises
     ------
@@ -97,18 +98,35 @@ def costates_from_glide_solution(solution: Solution) -> dict[str, np.ndarray]:
     position = np.array(position)
     return columns | {
         "theta": theta,
+        "slope": slope,
         "lambda_x": position[0],
         "lambda_y": position[1],
         "lambda_v": p_v,
     }
 
 
-def start_samples(start: Solution | Mapping) -> Mapping | None:
-    """The named columns of ``start``, or None for a guess at ``s = 0``."""
+def model_columns(columns: Mapping, model: OptimalControlModel) -> dict[str, np.ndarray]:
+    """The time-form columns of :func:`costates_from_glide_solution` as samples of ``model``.
+
+    Its states, controls and costates are read by name. A costate is the sensitivity of the
+    remaining time to its state (docs/model.md §5), whatever the independent variable: the
+    graph form's ``λ_y, λ_v`` at ``x`` are the time form's at the same point. A model in an
+    independent variable other than the time (the graph form's ``x``) takes that column, from
+    its start, as ``"t"``.
+    """
+    independent = model.independent.name
+    names = [*model.states, *(f"lambda_{name}" for name in model.states), *model.controls]
+    samples = {name: columns[name] for name in names if name in columns}
+    s = columns[independent] if independent in columns else columns[INDEPENDENT]
+    return samples | {INDEPENDENT: s - s[0]}
+
+
+def start_samples(start: Solution | Mapping, model: OptimalControlModel) -> Mapping | None:
+    """The named columns of ``start`` for ``model``, or None for a guess at ``s = 0``."""
     if isinstance(start, Solution):
         if any(name.startswith("lambda_") for name in start.samples):
             return start.samples
-        return costates_from_glide_solution(start)
+        return model_columns(costates_from_glide_solution(start), model)
     return start if "t" in start else None
 
 
@@ -125,7 +143,7 @@ def start_vector(
     """
     if isinstance(start, np.ndarray):
         return _unknowns(system, start)
-    samples = start_samples(start)
+    samples = start_samples(start, system.model)
     if samples is None:
         return _propagated(system, problem, start)
     model = system.model
