@@ -15,6 +15,7 @@ import pytest
 from references import NEAR_LIMIT_C, NEAR_LIMIT_TIME, paper_problem, relative
 
 import brach_ocp as bo
+from brach_ocp.methods.pontryagin.shooting import INTEGRATOR_TOL
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.glide_ocp import form_ocp_problem
 from brach_ocp.solution import Status
@@ -28,8 +29,9 @@ GLIDE_TIME_RTOL = 1e-9
 DIRECT_TIME_RTOL = 1e-9
 #: NEAR_LIMIT_TIME's own uncertainty, relative (references.py: collocation's estimate 7.8e-12).
 NEAR_LIMIT_RTOL = 1e-11
-#: The glide's indirect default accuracy, which the generic method does not reach near the
-#: constant-drag limit (its estimate is 5.9e-9 to 7.4e-9 on 16 to 64 segments at CVODES 1e-12).
+#: The glide's indirect default accuracy, which the generic method reaches near the
+#: constant-drag limit only at a tighter integrator tolerance (its estimate 7.4e-9 at CVODES
+#: 1e-12, 7.0e-10 at 1e-13 on 16 segments, graph form; 5.6e-9 and 6.7e-10, time form).
 GLIDE_ACCURACY = 1e-9
 #: Newton iterations of a solve started from the neighbouring coefficient's extremal (the
 #: glide's own bar, tests/test_indirect.py; measured 3 and 4, graph and time form).
@@ -155,12 +157,19 @@ def test_near_the_constant_drag_limit_within_the_estimate(form):
     assert error <= solution.stats["error_estimate"] + NEAR_LIMIT_RTOL
 
 
-def test_near_the_limit_the_glides_accuracy_is_refused_by_its_estimate():
-    problem = form_ocp_problem(paper_problem("constant", NEAR_LIMIT_C), "graph")
-    solution = bo.solve(problem, "indirect", accuracy=GLIDE_ACCURACY, max_segments=32)
-    assert solution.status is Status.NOT_CONVERGED
-    assert re.search(r"final-time error estimate \S+ above accuracy 1e-09", solution.message)
-    assert all(a.error_estimate > GLIDE_ACCURACY for a in solution.attempts)
+@pytest.mark.parametrize("form", ["graph", "time"])
+def test_near_the_limit_the_glides_accuracy_needs_a_tighter_integrator(form):
+    problem = form_ocp_problem(paper_problem("constant", NEAR_LIMIT_C), form)
+    solution = bo.solve(problem, "indirect", accuracy=GLIDE_ACCURACY)
+    assert solution.status is Status.SOLVED, solution.message
+    estimate = solution.stats["error_estimate"]
+    assert estimate <= GLIDE_ACCURACY
+    assert relative(solution.final_time, NEAR_LIMIT_TIME) <= estimate + NEAR_LIMIT_RTOL
+    first = solution.attempts[0]
+    assert first.status is Status.NOT_CONVERGED and first.error_estimate > GLIDE_ACCURACY
+    assert re.search(r"final-time error estimate \S+ above accuracy 1e-09", first.message)
+    assert solution.stats["integrator_tol"] < INTEGRATOR_TOL
+    assert solution.stats["segments"] == first.segments
 
 
 def test_the_glides_indirect_refuses_a_start_from_rest_and_the_graph_form_cannot_pose_it():

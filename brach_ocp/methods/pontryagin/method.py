@@ -9,7 +9,11 @@ from dataclasses import dataclass, replace
 from brach_ocp.methods.ocp_collocation import OcpCollocationMethod
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.pontryagin.continuation import continued, with_parameter
-from brach_ocp.methods.pontryagin.shooting import active_constraints, solve_pontryagin
+from brach_ocp.methods.pontryagin.shooting import (
+    INTEGRATOR_TOL,
+    active_constraints,
+    solve_pontryagin,
+)
 from brach_ocp.methods.pontryagin.starts import costates_from_glide_solution, model_columns
 from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import Attempt, Solution, Status, failure
@@ -50,6 +54,13 @@ class OcpIndirectOptions:
     accuracy: float = bounded(1e-8, 1e-14, 1.0)
     continuation: str = ""
     continuation_from: float = 0.0
+
+
+#: The integrator tolerances a refinement on the final-time estimate tries in turn
+#: (:func:`refined`): the default, then ten and a hundred times tighter, the last ten times
+#: the reference integration's floor
+#: (:data:`~brach_ocp.methods.pontryagin.system.REFERENCE_FLOOR`), which the estimate needs.
+INTEGRATOR_TOLS = (INTEGRATOR_TOL, INTEGRATOR_TOL / 10, INTEGRATOR_TOL / 100)
 
 
 class OcpIndirectMethod:
@@ -140,11 +151,20 @@ def _start(problem: OcpProblem, guess: Solution | None) -> tuple[Solution, str]:
 
 
 def _shooter(options: OcpIndirectOptions):
-    """One shooting solve ``(problem, start, segments) -> Solution`` at ``options``."""
+    """One shooting solve ``(problem, start, segments[, integrator_tol]) -> Solution`` at
+    ``options``."""
 
-    def shoot(problem: OcpProblem, start, segments: int) -> Solution:
+    def shoot(
+        problem: OcpProblem, start, segments: int, integrator_tol: float = INTEGRATOR_TOL
+    ) -> Solution:
         return solve_pontryagin(
-            problem, start, segments, options.tol, options.max_iter, options.accuracy
+            problem,
+            start,
+            segments,
+            options.tol,
+            options.max_iter,
+            options.accuracy,
+            integrator_tol,
         )
 
     return shoot
@@ -159,21 +179,30 @@ def segment_ladder(first: int, largest: int) -> list[int]:
 
 
 def refined(problem: OcpProblem, start: Solution, options: OcpIndirectOptions) -> Solution:
-    """Shoot on :func:`segment_ladder` segments until a try is not ``NOT_CONVERGED``.
+    """Shoot from ``start`` until a try is not ``NOT_CONVERGED``, refining what failed.
 
-    Shorter segments keep each integration of the extremal away from the growth that
-    defeats Newton on a long, sensitive flight (the glide's strong linear drag,
-    docs/model.md §5), as the glide's own indirect method refines to 64 segments. Every try
-    starts from ``start``; each is recorded in ``attempts``. A solve that still fails names
-    every try's cause, once each, in its message.
+    A try that does not converge is repeated on twice its segments (:func:`segment_ladder`):
+    shorter segments keep each integration of the extremal away from the growth that defeats
+    Newton on a long, sensitive flight (the glide's strong linear drag, docs/model.md §5), as
+    the glide's own indirect method refines to 64 segments. A try refused only on its
+    final-time estimate (``stats["refused"] == "accuracy"``) is repeated on its segments at a
+    ten times tighter integrator tolerance (:data:`INTEGRATOR_TOLS`): the estimate
+    measures the integration's error (near the glide's constant-drag limit, 7.4e-9 at
+    CVODES 1e-12 and 1.5e-10 at 3e-14, graph form). Each try is recorded in ``attempts``; a
+    solve that still fails names every try's cause, once each, in its message.
     """
-    tries = []
-    for segments in segment_ladder(options.segments, max(options.segments, options.max_segments)):
-        solution = solve_pontryagin(
-            problem, start, segments, options.tol, options.max_iter, options.accuracy
-        )
+    ladder = segment_ladder(options.segments, max(options.segments, options.max_segments))
+    tries, level, tight = [], 0, 0
+    while True:
+        solution = _shooter(options)(problem, start, ladder[level], INTEGRATOR_TOLS[tight])
         tries.append(solution)
         if solution.status is not Status.NOT_CONVERGED:
+            break
+        if solution.stats.get("refused") == "accuracy" and tight + 1 < len(INTEGRATOR_TOLS):
+            tight += 1
+        elif solution.stats.get("refused") != "accuracy" and level + 1 < len(ladder):
+            level += 1
+        else:
             break
     solution.attempts = tuple(_attempt(t) for t in tries)
     solution.stats["wall_time"] = sum(t.stats["wall_time"] for t in tries)
@@ -196,14 +225,20 @@ def _attempt(solution: Solution) -> Attempt:
     )
 
 
+def _try_name(solution: Solution) -> str:
+    """A try by its segments, and its integrator tolerance where not the default."""
+    segments, tol = solution.stats["segments"], solution.stats.get("integrator_tol")
+    return f"{segments}" if tol in (None, INTEGRATOR_TOL) else f"{segments} (CVODES {tol:.0e})"
+
+
 def _failed_tries(tries: list[Solution]) -> str:
     """``did not converge on 16, 32 and 64 segments: <cause> (16, 32); <cause> (64)``: each
-    distinct cause once, with the segment counts it stopped."""
+    distinct cause once, with the tries it stopped (:func:`_try_name`)."""
     causes: dict[str, list[str]] = {}
     for t in tries:
         cause = t.message.split(": ", 1)[-1]
-        causes.setdefault(cause, []).append(str(t.stats["segments"]))
-    counts = [str(t.stats["segments"]) for t in tries]
+        causes.setdefault(cause, []).append(_try_name(t))
+    counts = [_try_name(t) for t in tries]
     listed = f"{', '.join(counts[:-1])} and {counts[-1]}"
     said = "; ".join(f"{cause} ({', '.join(where)})" for cause, where in causes.items())
     return f"shooting did not converge on {listed} segments: {said}"

@@ -40,7 +40,7 @@ from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import INDEPENDENT, Solution, Status, failure
 
 METHOD = "pontryagin"
-#: CVODES tolerance (absolute and relative) of every integration.
+#: CVODES tolerance (absolute and relative) of every integration, by default.
 INTEGRATOR_TOL = 1e-12
 #: The verified residual may exceed Newton's tolerance by this factor (re-integration noise).
 RESIDUAL_SLACK = 10.0
@@ -76,6 +76,7 @@ def solve_pontryagin(
     tol: float = 1e-10,
     max_iter: int = 50,
     accuracy: float = 1e-8,
+    integrator_tol: float = INTEGRATOR_TOL,
 ) -> Solution:
     """Solve ``problem`` by shooting on its Pontryagin conditions (docs/model.md §5).
 
@@ -100,7 +101,10 @@ def solve_pontryagin(
         Newton iterations.
     accuracy : float
         Largest relative final-time error estimate of an accepted extremal
-        (:func:`final_time_estimate`, ``stats["error_estimate"]``).
+        (:func:`final_time_estimate`, ``stats["error_estimate"]``); a refusal on it alone
+        sets ``stats["refused"] = "accuracy"``.
+    integrator_tol : float
+        CVODES tolerance (absolute and relative) of the shooting's integrations.
 
     Returns
     -------
@@ -115,18 +119,19 @@ def solve_pontryagin(
     ValueError
         For ``segments < 1``, ``tol <= 0``, ``max_iter < 1`` or ``accuracy <= 0``.
     """
-    if segments < 1 or not tol > 0 or max_iter < 1 or not accuracy > 0:
+    if segments < 1 or not tol > 0 or max_iter < 1 or not accuracy > 0 or not integrator_tol > 0:
         raise ValueError(
-            "segments, tol, max_iter, accuracy: expected >= 1, > 0, >= 1, > 0, got "
-            f"{segments}, {tol}, {max_iter}, {accuracy}"
+            "segments, tol, max_iter, accuracy, integrator_tol: expected >= 1, > 0, >= 1, > 0, "
+            f"> 0, got {segments}, {tol}, {max_iter}, {accuracy}, {integrator_tol}"
         )
     clock = time.perf_counter()
-    settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter, problem.fixed_span)
+    settings = ShootingSettings(segments, integrator_tol, tol, max_iter, problem.fixed_span)
     fixed = tuple(name for name in problem.model.states if name in problem.final)
     system = pontryagin_system(problem.model, fixed, settings)
     with quiet_casadi():
         solution = _solve(problem, system, start, accuracy)
     solution.stats["wall_time"] = time.perf_counter() - clock
+    solution.stats["integrator_tol"] = integrator_tol
     return solution
 
 
@@ -205,9 +210,13 @@ def _extremal(
     final = float(flight) if system.reports_cost else float(path["samples"][INDEPENDENT][-1])
     estimate = final_time_estimate(system, newton.w, data, final)
     checks = _checks(problem, system, path, np.array(residual).ravel())
-    status, verdict = _verdict(checks, system.settings.tol)
+    settings = system.settings
+    status, verdict = _verdict(checks, settings.tol, settings.integrator_tol)
+    stats = {"segments": system.segments, "error_estimate": estimate}
     if status is Status.SOLVED:
         status, verdict = _accuracy_verdict(verdict, estimate, accuracy)
+        if status is not Status.SOLVED:
+            stats["refused"] = "accuracy"
     if status is Status.SOLVED:
         verdict = f"{verdict} after {newton.iterations} Newton iterations"
     return Solution(
@@ -216,7 +225,7 @@ def _extremal(
         status=status,
         message=f"{where}: {verdict}",
         final_time=final,
-        stats={"segments": system.segments, "error_estimate": estimate},
+        stats=stats,
         samples=path["samples"],
         extras={"residual_norm": checks["residual"], "checks": checks, "w": newton.w},
     )
@@ -437,9 +446,11 @@ def _span(points: np.ndarray, model) -> str:
     return f"for {name} from {points[0]:.4g} to {points[-1]:.4g} {unit}"
 
 
-def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
+def _verdict(
+    checks: dict, tol: float, integrator_tol: float = INTEGRATOR_TOL
+) -> tuple[Status, str]:
     """The status and its reason from the measured checks, the first failure first."""
-    limit = max(RESIDUAL_SLACK * tol, NOISE_SLACK * INTEGRATOR_TOL)
+    limit = max(RESIDUAL_SLACK * tol, NOISE_SLACK * integrator_tol)
     residual = checks["residual"]
     if not (checks["finite"] and math.isfinite(residual)):
         return Status.NOT_CONVERGED, "non-finite values on the path"
