@@ -15,6 +15,7 @@ import pytest
 from references import NEAR_LIMIT_C, NEAR_LIMIT_TIME, paper_problem, relative
 
 import brach_ocp as bo
+from brach_ocp.methods.pontryagin import costates_from_glide_solution
 from brach_ocp.methods.pontryagin.shooting import INTEGRATOR_TOL
 from brach_ocp.model.cycloid import solve_cycloid
 from brach_ocp.model.glide_ocp import form_ocp_problem
@@ -40,6 +41,10 @@ WARM_MAX_ITERATIONS = 5
 NEAR, NEIGHBOUR = ("quadratic", 5e-5), ("quadratic", 4.5e-5)
 #: A strong linear drag on the benchmark's start from rest (measured 1.2e-10 from collocation).
 REST_DRAG = ("linear", 0.5)
+#: The paper case of the glide's explicit-guess tests (tests/test_indirect.py), the factor of
+#: its guess off the solution, and a guess no Newton iteration recovers from (its slope 40).
+EXPLICIT, NEAR_FACTOR = ("linear", 0.01), 1.05
+ABSURD_GUESS = {"lambda_y": 1.0, "lambda_v": 8000.0, "slope": 40.0}
 #: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
 STRONG = ("quadratic", 2e-3)
 #: Linear drag whose graph-form shooting from collocation fails on 16 and 32 segments.
@@ -211,3 +216,39 @@ def test_starts_from_a_glide_neighbour_and_a_glide_collocation(form):
     assert_glide_time(from_direct, NEAR)
     assert from_direct.stats["start"] == "solution"
     assert generic(NEAR, form).stats["start"] == "direct"
+
+
+def glide_guess(case: tuple, factor: float) -> dict[str, float]:
+    """The graph form's start at ``x0`` from the glide's indirect solution, its slope and
+    ``λ_y`` times ``factor`` and its ``λ_v = -λ v`` divided by it (docs/model.md §5)."""
+    reference = glide(case)
+    costates = costates_from_glide_solution(reference)
+    return {
+        "lambda_y": costates["lambda_y"][0] * factor,
+        "lambda_v": costates["lambda_v"][0] / factor,
+        "slope": reference.slope[0] * factor,
+    }
+
+
+@pytest.mark.parametrize("segments", [1, 16])
+def test_an_explicit_guess_near_the_solution_converges(segments):
+    options = {"segments": segments, "max_segments": segments}
+    solution = generic(EXPLICIT, "graph", guess=glide_guess(EXPLICIT, NEAR_FACTOR), **options)
+    assert_glide_time(solution, EXPLICIT)
+    assert solution.stats["start"] == "guess"
+
+
+def test_an_absurd_guess_fails_with_the_integrators_cause():
+    options = {"segments": 1, "max_segments": 1, "guess": ABSURD_GUESS}
+    solution = generic(EXPLICIT, "graph", **options)
+    assert solution.status is Status.NOT_CONVERGED
+    assert re.fullmatch(
+        r"single shooting: Newton: integration failed \(CVODES \w+: [^)]*\)", solution.message
+    )
+
+
+def test_an_incomplete_guess_is_refused_once_naming_what_is_missing():
+    solution = generic(EXPLICIT, "graph", guess={"slope": 0.0})
+    assert solution.status is Status.NOT_CONVERGED
+    assert len(solution.attempts) == 1
+    assert re.search(r"start: expected guess entries \['lambda_y', 'lambda_v'\]", solution.message)

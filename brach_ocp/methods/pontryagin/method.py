@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from brach_ocp.methods.ocp_collocation import OcpCollocationMethod
@@ -45,6 +46,10 @@ class OcpIndirectOptions:
         (:func:`~brach_ocp.methods.pontryagin.continuation.continued`).
     continuation_from : float
         The parameter's value where the start is solved (the glide's ``c = 0``: the cycloid).
+    guess : mapping or None
+        A start at ``s = 0`` in place of any solution: ``{"lambda_<state>": λ(0)`` for every
+        state, ``<control>: u(0)`` for every control, and ``"duration"`` for a free span``}``
+        (:mod:`~brach_ocp.methods.pontryagin.starts`), ``stats["start"] == "guess"``.
     """
 
     segments: int = bounded(16, 1, 2000)
@@ -54,6 +59,7 @@ class OcpIndirectOptions:
     accuracy: float = bounded(1e-8, 1e-14, 1.0)
     continuation: str = ""
     continuation_from: float = 0.0
+    guess: Mapping[str, float] | None = None
 
 
 #: The integrator tolerances a refinement on the final-time estimate tries in turn
@@ -114,6 +120,10 @@ class OcpIndirectMethod:
                 f"{free} (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
+        if options.guess is not None:
+            solution = refined(problem, options.guess, options)
+            solution.stats["start"] = "guess"
+            return solution
         guess, origin = _start(problem, guess)
         if not (guess.success if origin == "direct" else guess.samples):
             return failure(problem, self.name, guess.status, f"no {origin} start: {guess.message}")
@@ -178,7 +188,9 @@ def segment_ladder(first: int, largest: int) -> list[int]:
     return counts
 
 
-def refined(problem: OcpProblem, start: Solution, options: OcpIndirectOptions) -> Solution:
+def refined(
+    problem: OcpProblem, start: Solution | Mapping, options: OcpIndirectOptions
+) -> Solution:
     """Shoot from ``start`` until a try is not ``NOT_CONVERGED``, refining what failed.
 
     A try that does not converge is repeated on twice its segments (:func:`segment_ladder`):
@@ -189,14 +201,16 @@ def refined(problem: OcpProblem, start: Solution, options: OcpIndirectOptions) -
     ten times tighter integrator tolerance (:data:`INTEGRATOR_TOLS`): the estimate
     measures the integration's error (near the glide's constant-drag limit, 7.4e-9 at
     CVODES 1e-12 and 1.5e-10 at 3e-14, graph form). Each try is recorded in ``attempts``; a
-    solve that still fails names every try's cause, once each, in its message.
+    solve that still fails names every try's cause, once each, in its message. A start that
+    cannot be used (``stats["refused"] == "start"``: a missing guess entry, or its propagation
+    failing over the whole span) is not retried.
     """
     ladder = segment_ladder(options.segments, max(options.segments, options.max_segments))
     tries, level, tight = [], 0, 0
     while True:
         solution = _shooter(options)(problem, start, ladder[level], INTEGRATOR_TOLS[tight])
         tries.append(solution)
-        if solution.status is not Status.NOT_CONVERGED:
+        if solution.status is not Status.NOT_CONVERGED or solution.stats.get("refused") == "start":
             break
         if solution.stats.get("refused") == "accuracy" and tight + 1 < len(INTEGRATOR_TOLS):
             tight += 1

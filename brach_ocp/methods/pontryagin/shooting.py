@@ -102,7 +102,7 @@ def solve_pontryagin(
     accuracy : float
         Largest relative final-time error estimate of an accepted extremal
         (:func:`final_time_estimate`, ``stats["error_estimate"]``); a refusal on it alone
-        sets ``stats["refused"] = "accuracy"``.
+        sets ``stats["refused"] = "accuracy"``, one of the start ``stats["refused"] = "start"``.
     integrator_tol : float
         CVODES tolerance (absolute and relative) of the shooting's integrations.
 
@@ -140,10 +140,11 @@ def _solve(problem: OcpProblem, system: PontryaginSystem, start, accuracy: float
     data, segments = system.data(problem), system.segments
     try:
         w0 = start_vector(system, problem, start)
-    except ValueError as error:
-        return _failure(problem, str(error), segments)
-    except RuntimeError as error:
-        return _failure(problem, f"start: {casadi_message(error)}", segments)
+    except (ValueError, RuntimeError) as error:
+        cause = str(error) if isinstance(error, ValueError) else f"start: {casadi_message(error)}"
+        solution = _failure(problem, cause, segments)
+        solution.stats["refused"] = "start"
+        return solution
     newton = _newton(system, w0, data)
     if not newton.success:
         return _failure(problem, newton.message, segments, newton.iterations)
