@@ -45,6 +45,9 @@ REST_DRAG = ("linear", 0.5)
 #: its guess off the solution, and a guess no Newton iteration recovers from (its slope 40).
 EXPLICIT, NEAR_FACTOR = ("linear", 0.01), 1.05
 ABSURD_GUESS = {"lambda_y": 1.0, "lambda_v": 8000.0, "slope": 40.0}
+#: An accuracy the strong-drag extremal misses at the default integrator tolerance (its
+#: estimate 1.5e-10, graph form) and meets at a ten times tighter one (1.7e-11).
+CONTINUATION_ACCURACY = 1e-10
 #: Sixteen times the paper's strongest quadratic drag: the flight takes five times longer.
 STRONG = ("quadratic", 2e-3)
 #: Linear drag whose graph-form shooting from collocation fails on 16 and 32 segments.
@@ -130,13 +133,16 @@ def test_a_stopped_newton_reports_its_residual():
 
 def test_continuation_from_the_cycloid():
     """From ``c = 0`` (the frictionless extremal, docs/model.md §6) to sixteen times the
-    paper's strongest quadratic drag, on the problem's own system."""
-    solution = generic(STRONG, "graph", continuation="c")
+    paper's strongest quadratic drag, on the problem's own system; the answer, refused on its
+    estimate at the default integrator, is refined at a tighter one."""
+    solution = generic(STRONG, "graph", continuation="c", accuracy=CONTINUATION_ACCURACY)
     assert_glide_time(solution, STRONG)
     assert solution.stats["start"] == "continuation"
     record = solution.stats["continuation"]
     assert record["parameter"] == "c" and record["from"] == 0.0
     assert record["accepted"][-1] == STRONG[1] and len(record["accepted"]) > 1
+    assert solution.stats["error_estimate"] <= CONTINUATION_ACCURACY
+    assert solution.stats["integrator_tol"] < INTEGRATOR_TOL
 
 
 def test_continuation_needs_a_parameter_of_the_model():

@@ -5,7 +5,7 @@ problem (any of its model's, named by the ``continuation`` option) is moved from
 a start is known (``continuation_from``: the glide's drag coefficient ``c = 0``, whose
 extremal is the frictionless cycloid, docs/model.md §6) to the problem's own value, each
 extremal the start of the next, as the glide's own indirect method moves its drag from the
-cycloid (:mod:`brach_ocp.methods.indirect.continuation`). Every step solves Pontryagin's
+cycloid. Every step solves Pontryagin's
 conditions of docs/model.md §5 on one system: the parameters are data of the built system
 (:mod:`brach_ocp.methods.pontryagin.system`), so its scaled unknowns extrapolate linearly from
 one step to the next.
@@ -60,8 +60,7 @@ class Path:
 def _stalled(solution: Solution) -> bool:
     """True if Newton met its tolerance but the verified residual did not: the integration's
     own noise on segments too long for the sensitivity of the flight, which a shorter step in
-    the parameter cannot lower (the glide's continuation stalls alike,
-    :mod:`brach_ocp.methods.indirect.continuation`)."""
+    the parameter cannot lower (the glide's own continuation stalls alike)."""
     return "residual_norm" in solution.extras
 
 
@@ -89,9 +88,11 @@ def continued(
     Each step starts from the extrapolation of the last two extremals (:class:`Path`),
     first on ``first``'s segments; its length doubles after a solved step and halves after a
     failed one, but a step that stalls on integration noise (:func:`_stalled`) is repeated on
-    twice the segments, up to ``max_segments``. The answer is the extremal at the problem's
-    value, with
-    ``stats["continuation"] = {"parameter", "from", "accepted", "calls"}``; a continuation
+    twice the segments, up to ``max_segments``. An extremal refused only on its final-time
+    estimate (``stats["refused"] == "accuracy"``) is a root all the same, and a step of the
+    path. The answer is the extremal at the problem's value, with
+    ``stats["continuation"] = {"parameter", "from", "accepted", "calls"}`` (refused on its
+    estimate, it is the caller's to refine); a continuation
     that stops (a step below :data:`MIN_STEP` of the path, or :data:`MAX_CALLS` solves, or a
     step that solves but does not verify) is ``NOT_CONVERGED`` (or that step's status), its
     message naming where it stopped and the last step's cause.
@@ -106,7 +107,7 @@ def continued(
         start = path.predicted(trial, segments)
         last = shoot(with_parameter(problem, name, trial), start, segments)
         path.calls += 1
-        if last.status is Status.SOLVED:
+        if last.status is Status.SOLVED or last.stats.get("refused") == "accuracy":
             path.accept(trial, last)
             step *= 2
         elif last.status is not Status.NOT_CONVERGED:

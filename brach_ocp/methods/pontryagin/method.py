@@ -99,8 +99,7 @@ class OcpIndirectMethod:
             first = with_parameter(problem, name, options.continuation_from)
         solution = self._solve_from_start(first, options, guess)
         if name and solution.success:
-            solution = continued(problem, name, solution, _shooter(options), options.max_segments)
-            solution.stats["start"] = "continuation"
+            solution = _continued(problem, solution, options)
         elif name:
             solution.message = (
                 f"continuation in {name}: no extremal at {name} = "
@@ -139,6 +138,19 @@ class OcpIndirectMethod:
         solution = refined(problem, guess, options)
         solution.stats["start"] = origin
         return solution
+
+
+def _continued(problem: OcpProblem, first: Solution, options: OcpIndirectOptions) -> Solution:
+    """:func:`~brach_ocp.methods.pontryagin.continuation.continued` from ``first`` to
+    ``problem``; an answer refused only on its final-time estimate is refined
+    (:func:`refined`) from itself."""
+    name = options.continuation
+    solution = continued(problem, name, first, _shooter(options), options.max_segments)
+    record = solution.stats.get("continuation")
+    if solution.stats.get("refused") == "accuracy":
+        solution = refined(problem, solution, options)
+    solution.stats |= {"start": "continuation", "continuation": record}
+    return solution
 
 
 def _start(problem: OcpProblem, guess: Solution | None) -> tuple[Solution, str]:
