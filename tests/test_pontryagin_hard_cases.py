@@ -93,6 +93,7 @@ def test_a_long_flight_needs_finer_segments():
     solution = generic(LONG, "graph")
     assert_glide_time(solution, LONG)
     assert [a.segments for a in solution.attempts] == [16, 32, 64]
+    assert {a.start for a in solution.attempts} == {"direct"}
     assert [a.status for a in solution.attempts[:2]] == [Status.NOT_CONVERGED] * 2
     assert generic(LONG, "graph", max_segments=32).status is Status.NOT_CONVERGED
 

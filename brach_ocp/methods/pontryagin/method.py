@@ -120,7 +120,7 @@ class OcpIndirectMethod:
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
         if options.guess is not None:
-            solution = refined(problem, options.guess, options)
+            solution = refined(problem, options.guess, options, "guess")
             solution.stats["start"] = "guess"
             return solution
         guess, origin = _start(problem, guess)
@@ -135,7 +135,7 @@ class OcpIndirectMethod:
                 "are not built (use collocation or multiple_shooting)"
             )
             return failure(problem, self.name, Status.UNSUPPORTED, message, iterations=0)
-        solution = refined(problem, guess, options)
+        solution = refined(problem, guess, options, origin)
         solution.stats["start"] = origin
         return solution
 
@@ -148,7 +148,7 @@ def _continued(problem: OcpProblem, first: Solution, options: OcpIndirectOptions
     solution = continued(problem, name, first, _shooter(options), options.max_segments)
     record = solution.stats.get("continuation")
     if solution.stats.get("refused") == "accuracy":
-        solution = refined(problem, solution, options)
+        solution = refined(problem, solution, options, "continuation")
     solution.stats |= {"start": "continuation", "continuation": record}
     return solution
 
@@ -201,9 +201,10 @@ def segment_ladder(first: int, largest: int) -> list[int]:
 
 
 def refined(
-    problem: OcpProblem, start: Solution | Mapping, options: OcpIndirectOptions
+    problem: OcpProblem, start: Solution | Mapping, options: OcpIndirectOptions, origin: str
 ) -> Solution:
-    """Shoot from ``start`` until a try is not ``NOT_CONVERGED``, refining what failed.
+    """Shoot from ``start`` (from ``origin``: ``"direct"``, ``"solution"``, ``"guess"`` or
+    ``"continuation"``) until a try is not ``NOT_CONVERGED``, refining what failed.
 
     A try that does not converge is repeated on twice its segments (:func:`segment_ladder`):
     shorter segments keep each integration of the extremal away from the growth that defeats
@@ -212,7 +213,7 @@ def refined(
     final-time estimate (``stats["refused"] == "accuracy"``) is repeated on its segments at a
     ten times tighter integrator tolerance (:data:`INTEGRATOR_TOLS`): the estimate
     measures the integration's error (near the glide's constant-drag limit, 7.4e-9 at
-    CVODES 1e-12 and 1.5e-10 at 3e-14, graph form). Each try is recorded in ``attempts``; a
+    CVODES 1e-12 and 7.0e-10 at 1e-13, graph form). Each try is recorded in ``attempts``; a
     solve that still fails names every try's cause, once each, in its message. A start that
     cannot be used (``stats["refused"] == "start"``: a missing guess entry, or its propagation
     failing over the whole span) is not retried.
@@ -230,22 +231,22 @@ def refined(
             level += 1
         else:
             break
-    solution.attempts = tuple(_attempt(t) for t in tries)
+    solution.attempts = tuple(_attempt(t, origin) for t in tries)
     solution.stats["wall_time"] = sum(t.stats["wall_time"] for t in tries)
     if len(tries) > 1 and solution.status is Status.NOT_CONVERGED:
         solution.message = _failed_tries(tries)
     return solution
 
 
-def _attempt(solution: Solution) -> Attempt:
-    """The record of one shooting try."""
+def _attempt(solution: Solution, origin: str) -> Attempt:
+    """The record of one shooting try from ``origin``."""
     return Attempt(
         status=solution.status,
         final_time=solution.final_time,
         iterations=int(solution.stats.get("iterations", 0)),
         message=solution.message,
         variant="single" if solution.stats["segments"] == 1 else "multiple",
-        start="solution",
+        start=origin,
         segments=int(solution.stats["segments"]),
         error_estimate=float(solution.stats.get("error_estimate", math.nan)),
     )
