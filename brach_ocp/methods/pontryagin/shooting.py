@@ -9,7 +9,8 @@ grid and accepts it only if it verifies:
 * ``∂H/∂u`` stays zero along the path;
 * where the model is autonomous, ``H`` is constant, and zero for a free span (docs/model.md
   §5); the costate of every cyclic state is constant (``model.first_integrals()``);
-* a state named ``v`` stays positive (docs/model.md §10);
+* a state named ``v`` stays positive (docs/model.md §10) after ``s = 0`` (a fixed initial
+  ``v = 0``, a start from rest, is data);
 * the state and control bounds, the duration bounds and the path constraints of the problem
   hold: the method assumes they are inactive, so a path that violates one does not solve it;
 * the relative error estimate of the final time (:func:`final_time_estimate`) is within the
@@ -39,7 +40,7 @@ from brach_ocp.model.ocp_problem import OcpProblem
 from brach_ocp.solution import INDEPENDENT, Solution, Status, failure
 
 METHOD = "pontryagin"
-#: CVODES tolerance (absolute and relative) of every integration.
+#: CVODES tolerance (absolute and relative) of every integration, by default.
 INTEGRATOR_TOL = 1e-12
 #: The verified residual may exceed Newton's tolerance by this factor (re-integration noise).
 RESIDUAL_SLACK = 10.0
@@ -70,11 +71,12 @@ class Newton:
 
 def solve_pontryagin(
     problem: OcpProblem,
-    start: Solution | Mapping,
+    start: Solution | Mapping | np.ndarray,
     segments: int = 1,
     tol: float = 1e-10,
     max_iter: int = 50,
     accuracy: float = 1e-8,
+    integrator_tol: float = INTEGRATOR_TOL,
 ) -> Solution:
     """Solve ``problem`` by shooting on its Pontryagin conditions (docs/model.md §5).
 
@@ -84,12 +86,13 @@ def solve_pontryagin(
         Minimum of ``∫ L ds`` with a free final ``s`` (``H(s_f) = 0``) or a fixed one (the
         span is data); every initial state fixed, final states fixed or free. Bounds and path
         constraints are assumed inactive (and checked).
-    start : Solution or mapping
+    start : Solution, mapping or numpy.ndarray
         A solution whose ``samples`` carry ``"t"``, states, controls and ``"lambda_<state>"``,
         a glide-family solution with ``lam`` (converted by
         :func:`~brach_ocp.methods.pontryagin.starts.costates_from_glide_solution`), such
         columns as a mapping, or a guess ``{"duration", "lambda_<state>"..., <control>...}``
-        at ``s = 0``.
+        at ``s = 0``, or the scaled unknowns of a solve on the same model and segments
+        (its ``extras["w"]``).
     segments : int
         Shooting segments of equal length in ``s`` (1: single shooting).
     tol : float
@@ -98,7 +101,10 @@ def solve_pontryagin(
         Newton iterations.
     accuracy : float
         Largest relative final-time error estimate of an accepted extremal
-        (:func:`final_time_estimate`, ``stats["error_estimate"]``).
+        (:func:`final_time_estimate`, ``stats["error_estimate"]``); a refusal on it alone
+        sets ``stats["refused"] = "accuracy"``, one of the start ``stats["refused"] = "start"``.
+    integrator_tol : float
+        CVODES tolerance (absolute and relative) of the shooting's integrations.
 
     Returns
     -------
@@ -113,18 +119,19 @@ def solve_pontryagin(
     ValueError
         For ``segments < 1``, ``tol <= 0``, ``max_iter < 1`` or ``accuracy <= 0``.
     """
-    if segments < 1 or not tol > 0 or max_iter < 1 or not accuracy > 0:
+    if segments < 1 or not tol > 0 or max_iter < 1 or not accuracy > 0 or not integrator_tol > 0:
         raise ValueError(
-            "segments, tol, max_iter, accuracy: expected >= 1, > 0, >= 1, > 0, got "
-            f"{segments}, {tol}, {max_iter}, {accuracy}"
+            "segments, tol, max_iter, accuracy, integrator_tol: expected >= 1, > 0, >= 1, > 0, "
+            f"> 0, got {segments}, {tol}, {max_iter}, {accuracy}, {integrator_tol}"
         )
     clock = time.perf_counter()
-    settings = ShootingSettings(segments, INTEGRATOR_TOL, tol, max_iter, problem.fixed_span)
+    settings = ShootingSettings(segments, integrator_tol, tol, max_iter, problem.fixed_span)
     fixed = tuple(name for name in problem.model.states if name in problem.final)
     system = pontryagin_system(problem.model, fixed, settings)
     with quiet_casadi():
         solution = _solve(problem, system, start, accuracy)
     solution.stats["wall_time"] = time.perf_counter() - clock
+    solution.stats["integrator_tol"] = integrator_tol
     return solution
 
 
@@ -133,10 +140,11 @@ def _solve(problem: OcpProblem, system: PontryaginSystem, start, accuracy: float
     data, segments = system.data(problem), system.segments
     try:
         w0 = start_vector(system, problem, start)
-    except ValueError as error:
-        return _failure(problem, str(error), segments)
-    except RuntimeError as error:
-        return _failure(problem, f"start: {casadi_message(error)}", segments)
+    except (ValueError, RuntimeError) as error:
+        cause = str(error) if isinstance(error, ValueError) else f"start: {casadi_message(error)}"
+        solution = _failure(problem, cause, segments)
+        solution.stats["refused"] = "start"
+        return solution
     newton = _newton(system, w0, data)
     if not newton.success:
         return _failure(problem, newton.message, segments, newton.iterations)
@@ -154,10 +162,23 @@ def _newton(system: PontryaginSystem, w0: np.ndarray, data: np.ndarray) -> Newto
         return Newton(w0, 0, False, f"Newton: {casadi_message(error)}")
     stats = rootfinder.stats()
     iterations = int(stats.get("iter_count", 0))
-    verdict = stats.get("return_status") or ("success" if stats.get("success") else "stopped")
-    message = f"Newton: {verdict} after {iterations} iterations"
     success = bool(stats.get("success")) and bool(np.all(np.isfinite(w)))
-    return Newton(w, iterations, success, message)
+    if success:
+        return Newton(w, iterations, True, f"Newton: success after {iterations} iterations")
+    verdict = stats.get("return_status") or "stopped"
+    where = _stopped_residual(system, w, data)
+    message = f"Newton: {verdict} after {iterations} iterations {where}"
+    return Newton(w, iterations, False, message)
+
+
+def _stopped_residual(system: PontryaginSystem, w: np.ndarray, data: np.ndarray) -> str:
+    """Where a failed Newton stopped: the max norm of its scaled residuals against its
+    tolerance (CasADi's Newton also stops on a step too short to lower them)."""
+    try:
+        norm = float(np.max(np.abs(np.array(system.residual(w, data)))))
+    except RuntimeError as error:
+        return f"where {casadi_message(error)}"
+    return f"at residual {norm:.3g} (tolerance {system.settings.tol:.0e})"
 
 
 def _failure(problem: OcpProblem, message: str, segments: int, iterations: int = 0) -> Solution:
@@ -190,9 +211,13 @@ def _extremal(
     final = float(flight) if system.reports_cost else float(path["samples"][INDEPENDENT][-1])
     estimate = final_time_estimate(system, newton.w, data, final)
     checks = _checks(problem, system, path, np.array(residual).ravel())
-    status, verdict = _verdict(checks, system.settings.tol)
+    settings = system.settings
+    status, verdict = _verdict(checks, settings.tol, settings.integrator_tol)
+    stats = {"segments": system.segments, "error_estimate": estimate}
     if status is Status.SOLVED:
         status, verdict = _accuracy_verdict(verdict, estimate, accuracy)
+        if status is not Status.SOLVED:
+            stats["refused"] = "accuracy"
     if status is Status.SOLVED:
         verdict = f"{verdict} after {newton.iterations} Newton iterations"
     return Solution(
@@ -201,7 +226,7 @@ def _extremal(
         status=status,
         message=f"{where}: {verdict}",
         final_time=final,
-        stats={"segments": system.segments, "error_estimate": estimate},
+        stats=stats,
         samples=path["samples"],
         extras={"residual_norm": checks["residual"], "checks": checks, "w": newton.w},
     )
@@ -315,7 +340,9 @@ def _checks(
     elif "H" in integrals:
         checks["H"] = float(np.max(np.abs(samples["H"])))
     if "v" in model.states:
-        checks["min_v"] = float(np.min(samples["v"]))
+        # a start from rest is data (the time form's v0 = 0), not the path reaching v = 0
+        after = slice(1, None) if "v" in problem.initial else slice(None)
+        checks["min_v"] = float(np.min(samples["v"][after]))
     return checks
 
 
@@ -325,7 +352,7 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
     found = [
         f"{name} outside [{low:g}, {high:g}]"
         for name, (low, high) in bounds.items()
-        if np.min(samples[name]) < low or np.max(samples[name]) > high
+        if np.min(samples[name]) < _slack(low, -1) or np.max(samples[name]) > _slack(high, 1)
     ]
     low, high = problem.duration_bounds
     if not (problem.fixed_span or low <= samples[INDEPENDENT][-1] <= high):
@@ -335,6 +362,17 @@ def _violations(problem: OcpProblem, samples: dict) -> list[str]:
         if np.min(values) < constraint.lower or np.max(values) > constraint.upper:
             found.append(f"path constraint {constraint.name}")
     return found
+
+
+#: A value beyond its bound by at most this fraction of the bound (at least of 1) is on it:
+#: rounding of a control that Newton sets on its bound where ``∂H/∂u = 0`` puts it there (the
+#: time form's ``θ(0) = -π/2`` of a start from rest, 8.9e-16 beyond it).
+BOUND_SLACK = 1e-12
+
+
+def _slack(bound: float, side: int) -> float:
+    """``bound`` moved outward (``side`` -1: below, 1: above) by :data:`BOUND_SLACK`."""
+    return bound + side * BOUND_SLACK * max(1.0, abs(bound))
 
 
 def path_rows(problem: OcpProblem, samples: Mapping) -> np.ndarray:
@@ -365,7 +403,10 @@ def active_constraints(problem: OcpProblem, solution: Solution) -> list[str]:
     Pontryagin's conditions of :func:`solve_pontryagin` leave bounds and path constraints
     out (docs/model.md §5): an extremal with an arc, or a touch point, on one needs junction
     conditions that are not built. A fixed end value on a bound (the climb's ``h(0) = 0``)
-    does not count; a sample within :data:`ACTIVE_TOL` reference scales of a bound does.
+    does not count, nor does a control on its bound at an end of the span only (no arc: there
+    ``∂H/∂u = 0`` may put it on the bound, as the time form's vertical start from rest,
+    ``θ(0) = -π/2``; the verification checks the bound); a sample within :data:`ACTIVE_TOL`
+    reference scales of a bound does.
     """
     model, samples = problem.model, solution.samples
     s = np.asarray(samples[INDEPENDENT], dtype=float)
@@ -377,8 +418,9 @@ def active_constraints(problem: OcpProblem, solution: Solution) -> list[str]:
     bounds = {**problem.state_bounds, **problem.control_bounds}
     for name, (low, high) in bounds.items():
         keep = inner.copy()
-        keep[0] &= name not in problem.initial
-        keep[-1] &= name not in problem.final
+        control = name in problem.control_bounds
+        keep[0] &= name not in problem.initial and not control
+        keep[-1] &= name not in problem.final and not control
         values = np.asarray(samples[name], dtype=float)
         for side, bound, word in ((values - low, low, ">="), (high - values, high, "<=")):
             touching = keep & (side <= ACTIVE_TOL * abs(scales[name]))
@@ -405,9 +447,11 @@ def _span(points: np.ndarray, model) -> str:
     return f"for {name} from {points[0]:.4g} to {points[-1]:.4g} {unit}"
 
 
-def _verdict(checks: dict, tol: float) -> tuple[Status, str]:
+def _verdict(
+    checks: dict, tol: float, integrator_tol: float = INTEGRATOR_TOL
+) -> tuple[Status, str]:
     """The status and its reason from the measured checks, the first failure first."""
-    limit = max(RESIDUAL_SLACK * tol, NOISE_SLACK * INTEGRATOR_TOL)
+    limit = max(RESIDUAL_SLACK * tol, NOISE_SLACK * integrator_tol)
     residual = checks["residual"]
     if not (checks["finite"] and math.isfinite(residual)):
         return Status.NOT_CONVERGED, "non-finite values on the path"
