@@ -231,6 +231,18 @@ def set_budget(megabytes: float | None) -> None:
         _STORE.shrink()
 
 
+def kept(store: dict, key: Any, make: Callable[[], Any], limit: int) -> Any:
+    """``store[key]``, made by ``make()`` on first use; the store is emptied once it holds
+    ``limit`` entries (a sweep over ever new keys does not grow it). For the small per-object
+    stores of values cheap to remake (packed bounds, posed problems), beside
+    :func:`bounded_cache`'s memory-bounded caches of built solvers."""
+    if key not in store:
+        if len(store) >= limit:
+            store.clear()
+        store[key] = make()
+    return store[key]
+
+
 def clear() -> None:
     """Drop every entry of every bounded cache."""
     with _STORE.lock:

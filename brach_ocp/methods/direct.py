@@ -10,6 +10,7 @@ from typing import Literal
 
 import numpy as np
 
+from brach_ocp.cache import kept
 from brach_ocp.methods.ipopt import NlpResult
 from brach_ocp.methods.options import BudgetOptions, bounded
 from brach_ocp.methods.transcription import Transcription
@@ -115,12 +116,8 @@ class GlideReading:
         :data:`POSED_KEPT` kept) and given this problem's parameters."""
         key = (problem.time_model, problem.x0, problem.y0, problem.x1, problem.y1)
         key += (problem.v0, problem.g)
-        kept = self.__dict__.setdefault("_posed", {})
-        if key not in kept:
-            if len(kept) >= POSED_KEPT:
-                kept.clear()
-            kept[key] = form_ocp_problem(problem, self.form.name)
-        posed = kept[key]
+        store = self.__dict__.setdefault("_posed", {})
+        posed = kept(store, key, lambda: form_ocp_problem(problem, self.form.name), POSED_KEPT)
         values = dict(zip(posed.model.parameters.names, problem.parameters, strict=True))
         return posed if values == posed.parameters else posed.with_parameters(values)
 

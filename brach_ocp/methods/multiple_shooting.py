@@ -37,7 +37,11 @@ from brach_ocp.methods.direct import (
 )
 from brach_ocp.methods.ipopt import NlpResult, failed_nlp
 from brach_ocp.methods.ladder import level_mesh, refinement_ladder
-from brach_ocp.methods.ocp_multiple_shooting import OcpMultipleShootingMethod, ocp_multiple_shooting
+from brach_ocp.methods.ocp_multiple_shooting import (
+    OcpMultipleShootingMethod,
+    node_positions,
+    ocp_multiple_shooting,
+)
 from brach_ocp.methods.ocp_multiple_shooting import ShootingGrid as OcpShootingGrid
 from brach_ocp.methods.options import bounded
 from brach_ocp.methods.resimulation import interval_resimulator
@@ -143,18 +147,6 @@ class MultipleShootingTranscription(GlideReading):
         self._resimulate, self._local = interval.mapaccum(n), interval.map(n)
 
 
-    def _knots(self, controls):
-        """Control knots per interval as columns: ``(u_k, u_{k+1})`` or ``u_k``."""
-        if self.grid.control == "constant":
-            return controls
-        return np.vstack([controls[:, :-1], controls[:, 1:]])
-
-    def tau_nodes(self, mesh: np.ndarray) -> np.ndarray:
-        """Scaled positions of the nodes of ``mesh``."""
-        nodes = np.concatenate([[0.0], np.cumsum(mesh)])
-        nodes[-1] = 1.0
-        return nodes
-
     def error_estimate(self, problem: Problem, result: NlpResult, mesh) -> tuple[float, float]:
         """Relative final-time error estimate and lowest re-simulated scaled speed.
 
@@ -166,7 +158,7 @@ class MultipleShootingTranscription(GlideReading):
             np.array(value)
             for value in self._resimulate(
                 blocks["nodes"][:, 0],
-                self._knots(blocks["controls"]),
+                self.nlp.interval_controls(blocks["controls"]),
                 blocks["duration"],
                 problem.parameters,
                 mesh,
@@ -182,7 +174,7 @@ class MultipleShootingTranscription(GlideReading):
         blocks = self.variables.unpack(solution.warm_start.w)
         local_end, _, _ = self._local(
             blocks["nodes"][:, :n],
-            self._knots(blocks["controls"]),
+            self.nlp.interval_controls(blocks["controls"]),
             blocks["duration"],
             solution.problem.parameters,
             solution.warm_start.mesh,
@@ -221,9 +213,9 @@ class MultipleShootingTranscription(GlideReading):
             ),
             extras={
                 "scaled": {
-                    "tau": self.tau_nodes(mesh),
+                    "tau": node_positions(mesh),
                     "states": blocks["nodes"],
-                    "controls": self._node_controls(blocks["controls"]),
+                    "controls": self.nlp.node_controls(blocks["controls"]),
                     "duration": float(blocks["duration"][0, 0]),
                 },
             },
@@ -238,9 +230,9 @@ class MultipleShootingTranscription(GlideReading):
         blocks = self.variables.unpack(result.w)
         physical = self.form.unscale(
             problem,
-            self.tau_nodes(mesh),
+            node_positions(mesh),
             blocks["nodes"],
-            self._node_controls(blocks["controls"]),
+            self.nlp.node_controls(blocks["controls"]),
             float(blocks["duration"][0, 0]),
         )
         if "t" not in physical:
@@ -250,13 +242,6 @@ class MultipleShootingTranscription(GlideReading):
             physical["t"] = np.concatenate([[0.0], np.cumsum(times)])
         physical.pop("theta", None)
         return physical
-
-    def _node_controls(self, controls: np.ndarray) -> np.ndarray:
-        """The scaled control at the nodes: the knots, or each interval's constant value (the
-        last one's at the end)."""
-        if self.grid.control == "constant":
-            return np.hstack([controls, controls[:, -1:]])
-        return controls
 
     def _multiplier(self, problem: Problem, result: NlpResult, speeds: np.ndarray) -> np.ndarray:
         """``λ = -p_v / v`` at the nodes from the continuity multipliers (docs/model.md §5).

@@ -217,7 +217,7 @@ class OcpMultipleShooting(Transcription):
             nodes[:, :n],
             nodes[:, 1:],
             ca.reshape(stages, nz * self.lifted_stages, n),
-            self._interval_controls(controls),
+            self.interval_controls(controls),
             duration,
             p,
             ca.cumsum(mesh, 1) - mesh,
@@ -272,7 +272,7 @@ class OcpMultipleShooting(Transcription):
         n, nu, d = self.grid.intervals, len(self.model.controls), len(self.roots)
         return (nu, n * (d - 1) + 1) if self.grid.control == "continuous" else (nu * d, n)
 
-    def _interval_controls(self, controls):
+    def interval_controls(self, controls):
         """The control values of each interval as a column (point by point, ``n_u`` rows
         each) from the controls block, symbolic or numeric."""
         if self.grid.control == "points":
@@ -339,7 +339,7 @@ class OcpMultipleShooting(Transcription):
     def guess(self, problem: OcpProblem, coarse: Solution | None, mesh: np.ndarray) -> np.ndarray:
         """The ``coarse`` level interpolated in ``τ`` onto ``mesh``, or the problem's first
         guess."""
-        tau_nodes, tau_u = _nodes_tau(mesh), self._control_tau(mesh)
+        tau_nodes, tau_u = node_positions(mesh), self._control_tau(mesh)
         tau_stages = _local_tau(mesh, self._stage_offsets()).T.ravel()
         if coarse is not None and "scaled" in coarse.extras:
             scaled = coarse.extras["scaled"]
@@ -387,7 +387,7 @@ class OcpMultipleShooting(Transcription):
             return None
         coarse = ocp_multiple_shooting(self.model, self.path_constraints, key[3])
         continuity = coarse.constraints.unpack(other.lam_g)["continuity"]
-        tau, coarse_tau = _nodes_tau(mesh)[1:], _nodes_tau(other.mesh)[1:]
+        tau, coarse_tau = node_positions(mesh)[1:], node_positions(other.mesh)[1:]
         rows = np.vstack([np.interp(tau, coarse_tau, row) for row in continuity])
         ends = coarse.variables.unpack(other.lam_w)
         blocks = self.variables.unpack(np.zeros(self.variables.size))
@@ -395,7 +395,7 @@ class OcpMultipleShooting(Transcription):
         blocks["duration"] = ends["duration"]
         return self.variables.pack(blocks), self.constraints.pack({"continuity": rows})
 
-    def _node_controls(self, controls: np.ndarray) -> np.ndarray:
+    def node_controls(self, controls: np.ndarray) -> np.ndarray:
         """Scaled controls at the nodes (each interval's at its start, the last at its end;
         a continuous control's own values there)."""
         if self.grid.control == "continuous":
@@ -412,7 +412,7 @@ class OcpMultipleShooting(Transcription):
         blocks = self.variables.unpack(result.w)
         n, nu, d = self.grid.intervals, len(model.controls), len(self.roots)
         duration = float(blocks["duration"][0, 0]) * scaling.time_scale
-        values = self._interval_controls(blocks["controls"]).reshape(nu, d, n, order="F")
+        values = self.interval_controls(blocks["controls"]).reshape(nu, d, n, order="F")
         physical = scaling.control_offset[:, None, None] + scaling.control_scale[:, None, None] * (
             values
         )
@@ -424,10 +424,10 @@ class OcpMultipleShooting(Transcription):
             "duration": duration,
             "mesh": mesh,
         }
-        node_u = self._node_controls(blocks["controls"])
+        node_u = self.node_controls(blocks["controls"])
         states = scaling.state_offset[:, None] + scaling.state_scale[:, None] * blocks["nodes"]
         controls = scaling.control_offset[:, None] + scaling.control_scale[:, None] * node_u
-        tau = _nodes_tau(mesh)
+        tau = node_positions(mesh)
         duals = self.constraints.unpack(result.lam_g)["continuity"]
         first = self.variables.unpack(result.lam_w)["nodes"][:, :1]
         costate = -np.hstack([first, duals]) * (scaling.cost_scale / scaling.state_scale)[:, None]
@@ -462,7 +462,7 @@ class OcpMultipleShooting(Transcription):
         )
 
 
-def _nodes_tau(mesh: np.ndarray) -> np.ndarray:
+def node_positions(mesh: np.ndarray) -> np.ndarray:
     """``τ`` of the nodes of ``mesh`` (the last exactly 1)."""
     nodes = np.concatenate([[0.0], np.cumsum(mesh)])
     nodes[-1] = 1.0
@@ -472,7 +472,7 @@ def _nodes_tau(mesh: np.ndarray) -> np.ndarray:
 def _local_tau(mesh: np.ndarray, local: np.ndarray) -> np.ndarray:
     """``τ`` of the interval-local times ``local`` in every interval of ``mesh``, shape
     ``(len(local), intervals)``."""
-    return _nodes_tau(mesh)[None, :-1] + np.asarray(local)[:, None] * np.asarray(mesh)[None, :]
+    return node_positions(mesh)[None, :-1] + np.asarray(local)[:, None] * np.asarray(mesh)[None, :]
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from brach_ocp.cache import kept
 from brach_ocp.methods.ipopt import (
     COLD,
     INTERPOLATED,
@@ -127,12 +128,8 @@ class Transcription:
             problem.free_initial,
             *(np.asarray(value, dtype=float).tobytes() for value in vars(scaling).values()),
         )
-        kept = self.__dict__.setdefault("_kept_bounds", {})
-        if key not in kept:
-            if len(kept) >= BOUNDS_KEPT:
-                kept.clear()
-            kept[key] = self._bounds(problem)
-        return kept[key]
+        store = self.__dict__.setdefault("_kept_bounds", {})
+        return kept(store, key, lambda: self._bounds(problem), BOUNDS_KEPT)
 
     def interpolated_duals(
         self, source: Solution | None, mesh: np.ndarray
